@@ -1,0 +1,53 @@
+"""Airflow fields of the twisting chamber: the FlowField interface and its models.
+
+Models (by registry name): ``uniform`` (:class:`UniformFlow`), ``swirl`` (:class:`SwirlFlow`,
+analytic chamber vortex), ``paper`` (:class:`PaperFlow`, the seed paper's eqs. 5-7) and
+``grid`` (:class:`GridFlow`, a CFD field on a regular grid, layout in
+docs/flow-field-format.md). Build one by name with :func:`make_flow`.
+"""
+
+from vortexfiber.flow.base import AIR_DENSITY, AIR_VISCOSITY, BaseFlowField, FlowField
+from vortexfiber.flow.grid import (
+    GridFlow,
+    GridSpec,
+    make_grid_dataset,
+    read_grid_dataset,
+    sample_to_grid,
+    write_grid_field,
+)
+from vortexfiber.flow.paper import (
+    PAPER_BRANCH_H_MM,
+    PAPER_H_RANGE_MM,
+    PaperFlow,
+    paper_fibre_velocity,
+)
+from vortexfiber.flow.registry import FLOW_MODELS, flow_parameters, make_flow, register_flow
+from vortexfiber.flow.swirl import SWIRL_PROFILES, SwirlFlow
+from vortexfiber.flow.uniform import UniformFlow
+from vortexfiber.flow.wall import WallSurface, blend_tangent_to_wall
+
+__all__ = [
+    "AIR_DENSITY",
+    "AIR_VISCOSITY",
+    "FLOW_MODELS",
+    "PAPER_BRANCH_H_MM",
+    "PAPER_H_RANGE_MM",
+    "SWIRL_PROFILES",
+    "BaseFlowField",
+    "FlowField",
+    "GridFlow",
+    "GridSpec",
+    "PaperFlow",
+    "SwirlFlow",
+    "UniformFlow",
+    "WallSurface",
+    "blend_tangent_to_wall",
+    "flow_parameters",
+    "make_flow",
+    "make_grid_dataset",
+    "paper_fibre_velocity",
+    "read_grid_dataset",
+    "register_flow",
+    "sample_to_grid",
+    "write_grid_field",
+]

@@ -1,0 +1,1 @@
+"""Loads on a fibre: aerodynamic drag (:mod:`vortexfiber.loads.drag`) and others."""

@@ -1,0 +1,854 @@
+"""Aerodynamic drag on a slender fibre segment (resistive-force theory).
+
+The load per unit length on a fibre segment with (not necessarily unit) tangent vector ``e``
+in air of density ``rho`` and viscosity ``mu`` follows the independence (cross-flow) principle,
+in the resistive-force form of Taylor (1952) (docs PHYSICS.md sec. 5)::
+
+    w   = u_air - v_fibre                 relative velocity (m/s)
+    t   = e / |e|,  w_t = (w . t) t,  w_n = w - w_t
+    f   = 1/2 rho d ( C_n(Re_n) |w_n| w_n + pi C_t(Re_t) |w_t| w_t )      (N/m)
+    Re_n = rho |w_n| d / mu,  Re_t = rho |w_t| d / mu
+
+``C_n`` is a drag coefficient on the projected area ``d`` per unit length, ``C_t`` a skin-
+friction coefficient on the wetted perimeter ``pi d``. Both come from named, swappable laws
+(:data:`NORMAL_DRAG_LAWS`, :data:`TANGENTIAL_DRAG_LAWS`), chosen with a :class:`DragModel`.
+
+======================== ===== ============ ========== ==========================================
+law                      kind  validity Re  smoothness source
+======================== ===== ============ ========== ==========================================
+munson-kaplun (default)  n     0 .. 1e5     C1         Kaplun (1957) < 0.1, Munson fit >= 10,
+                                                       cubic Hermite bridge in log-log
+munson-kaplun-loglinear  n     0 .. 1e5     C0         the same, straight log-log bridge
+munson                   n     10 .. 1e5    analytic   5.93/sqrt(Re) + 1.17
+white                    n     1e-4 .. 2e5  analytic   White (1991), Viscous Fluid Flow
+cotton-1977              n     0.07 .. 3    C1         Textile Res. J. 47(5) (1977), bridged
+cotton-1977-piecewise    n     0.07 .. 3    jump 0.8   the same, literal (5.5 % jump at 0.8)
+sqrt (default)           t     10 .. 1e5    analytic   C_t = 4/sqrt(Re)
+kase-matsuo              t     20 .. 200    analytic   Kase & Matsuo (1965), C_f = 0.37 Re^-0.61
+keller-rubinow           t     0 .. d/L     analytic   slender-body (Stokes) coefficient
+======================== ===== ============ ========== ==========================================
+
+Why these defaults: "munson-kaplun" is the law of PHYSICS.md sec. 5 and of the public fibre
+code it comes from; it has the right Stokes-Oseen limit (f linear in w, up to Kaplun's log, as
+w -> 0) and, with the Hermite bridge, is C1, which a Newton solver needs. The straight log-log
+bridge of the literal reading is kept as "munson-kaplun-loglinear": it is only C0 and lies up
+to 35 % above White's correlation near Re = 1-3, where the Hermite bridge stays within 4 %.
+Caution (derived, see the tests): at the paper's conditions (d = 10.56 um, air, |w| = 50-220
+m/s, so Re = 35-150) the Munson fit is 21-22 % above White's correlation (C_n = 1.88 against
+1.54 at Re = 70); the choice of law matters there, so it is a setting. For the tangential term
+PHYSICS.md names 4/sqrt(Re) ("sqrt"); at Re -> 0 it gives f_t ~ |w_t|^(1/2) w_t, which stays
+finite with a finite Jacobian.
+
+Regularisation at Re -> 0 (documented, not hidden): the magnitudes ``|w_n|`` and ``|w_t|`` are
+replaced by ``sqrt(|.|^2 + delta^2)`` with ``delta = DragModel.velocity_floor`` (default 1e-9 m/s,
+nine orders of magnitude below the nozzle's air speeds, so the force differs from the formula by
+a relative ``delta^2 / (2 |w|^2)`` < 1e-16 for |w| > 0.1 m/s). Hence Re >= rho delta d / mu > 0
+and no law is ever evaluated at Re = 0. The force is evaluated as
+``f = mu/2 (g_n(Re_n) w_n + pi g_t(Re_t) w_t)`` with ``g(Re) = Re C(Re)`` (because
+``1/2 rho d |w| C = mu/2 Re C``): every law here has ``C ~ Re^-p`` with ``p <= 1`` at low Re, so
+``g`` is finite as Re -> 0 and the force is at most linear in w there; the Jacobian then exists
+everywhere (including ``w = 0``, ``w`` parallel and ``w`` perpendicular to the fibre).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vortexfiber.errors import ConfigError, InputError
+
+__all__ = [
+    "DEFAULT_DRAG_MODEL",
+    "NORMAL_DRAG_LAWS",
+    "TANGENTIAL_DRAG_LAWS",
+    "BlendedLaw",
+    "Cotton1977Law",
+    "DragLaw",
+    "DragModel",
+    "KaseMatsuoLaw",
+    "KellerRubinowLaw",
+    "MunsonKaplunLaw",
+    "MunsonLaw",
+    "PowerLaw",
+    "SqrtTangentialLaw",
+    "WhiteLaw",
+    "drag_per_length",
+    "drag_per_length_jacobian",
+    "make_drag_model",
+    "reynolds_number",
+]
+
+FloatArray = NDArray[np.float64]
+
+EULER_GAMMA = 0.5772156649015329
+"""Euler-Mascheroni constant (Kaplun's epsilon)."""
+
+
+def _as_reynolds(re: ArrayLike) -> FloatArray:
+    """Reynolds numbers as a float array; negative or non-finite values are an InputError."""
+    try:
+        r = np.asarray(re, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"Re must be a real number or array of them; got {re!r}") from exc
+    if not np.all(np.isfinite(r)) or np.any(r < 0.0):
+        raise InputError("Re must be finite and >= 0 (Reynolds numbers are magnitudes)")
+    return r
+
+
+# --------------------------------------------------------------------------------------------
+# Coefficient laws
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class DragLaw(ABC):
+    """A drag-coefficient law ``C(Re)`` with its analytic derivative.
+
+    Attributes
+    ----------
+    name : registry key.
+    re_min, re_max : range of Re in which the law is backed by its source (outside it the law
+        is still defined, as an extrapolation, so that a solver never stops on it).
+    source : citation.
+    smoothness : "analytic", "C1", "C0" or "discontinuous" (over 0 < Re < inf).
+    branch_points : Re at which the formula changes branch.
+
+    Public methods accept scalars or arrays of Re >= 0 and return arrays of the same shape;
+    at Re = 0 ``coefficient`` is +inf (every law here diverges like Re^-p), while
+    ``re_times_coefficient`` returns its finite limit.
+    """
+
+    name: str
+    re_min: float
+    re_max: float
+    source: str
+    smoothness: str = "analytic"
+    branch_points: tuple[float, ...] = ()
+
+    # Limits at Re = 0 of C, dC/dRe, Re C and d(Re C)/dRe.
+    _at_zero: tuple[float, float, float, float] = field(
+        default=(math.inf, -math.inf, 0.0, math.inf), repr=False, compare=False
+    )
+
+    # -- implementation for Re > 0 (arrays) --------------------------------------------------
+    @abstractmethod
+    def _coefficient(self, re: FloatArray) -> FloatArray: ...
+
+    @abstractmethod
+    def _derivative(self, re: FloatArray) -> FloatArray: ...
+
+    def _reduced(self, re: FloatArray) -> FloatArray:
+        return re * self._coefficient(re)
+
+    def _reduced_derivative(self, re: FloatArray) -> FloatArray:
+        return self._coefficient(re) + re * self._derivative(re)
+
+    def configured(self, aspect_ratio: float) -> DragLaw:
+        """This law for a fibre of slenderness ``aspect_ratio = L / d`` (most laws ignore it)."""
+        return self
+
+    # -- public, vectorised ---------------------------------------------------------------------
+    def _apply(self, re: ArrayLike, which: int) -> FloatArray:
+        r = _as_reynolds(re)
+        flat = np.atleast_1d(r).ravel()
+        out = np.full(flat.shape, self._at_zero[which])
+        pos = flat > 0.0
+        if np.any(pos):
+            fn = (self._coefficient, self._derivative, self._reduced, self._reduced_derivative)
+            out[pos] = fn[which](flat[pos])
+        return out.reshape(r.shape)
+
+    def coefficient(self, re: ArrayLike) -> FloatArray:
+        """Coefficient ``C(Re)`` (dimensionless), same shape as ``re``; +inf at Re = 0."""
+        return self._apply(re, 0)
+
+    def derivative(self, re: ArrayLike) -> FloatArray:
+        """Analytic ``dC/dRe``, same shape as ``re``."""
+        return self._apply(re, 1)
+
+    def re_times_coefficient(self, re: ArrayLike) -> FloatArray:
+        """``g(Re) = Re C(Re)``, finite as Re -> 0 (force = mu/2 g w)."""
+        return self._apply(re, 2)
+
+    def re_times_coefficient_derivative(self, re: ArrayLike) -> FloatArray:
+        """``dg/dRe = C + Re dC/dRe``."""
+        return self._apply(re, 3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PowerLaw(DragLaw):
+    """``C = a Re^-p`` (a, p > 0); generic building block of the fitted laws."""
+
+    a: float
+    p: float
+
+    def _coefficient(self, re: FloatArray) -> FloatArray:
+        return self.a * re ** (-self.p)
+
+    def _derivative(self, re: FloatArray) -> FloatArray:
+        return -self.p * self.a * re ** (-self.p - 1.0)
+
+    def _reduced(self, re: FloatArray) -> FloatArray:
+        return self.a * re ** (1.0 - self.p)
+
+    def _reduced_derivative(self, re: FloatArray) -> FloatArray:
+        return (1.0 - self.p) * self.a * re ** (-self.p)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SqrtTangentialLaw(PowerLaw):
+    """Tangential skin friction ``C_t = 4 / sqrt(Re)`` (default tangential law).
+
+    Validity: Re >= 10 (laminar boundary layer on a long cylinder in axial flow), as stated in
+    PHYSICS.md sec. 5; used as the longitudinal coefficient (labelled "Thom") in the public
+    spectralDNS fibre-suspension code. Below Re = 10 it is an extrapolation: f_t ~ |w_t|^1.5,
+    finite with a Jacobian that tends to 0 as w_t -> 0.
+    """
+
+    name: str = "sqrt"
+    a: float = 4.0
+    p: float = 0.5
+    re_min: float = 10.0
+    re_max: float = 1.0e5
+    source: str = "PHYSICS.md sec. 5; spectralDNS fibre code ('Thom' longitudinal coefficient)"
+
+
+@dataclass(frozen=True, kw_only=True)
+class KaseMatsuoLaw(PowerLaw):
+    """Melt-spinning threadline friction ``C_f = 0.37 Re^-0.61`` (Kase & Matsuo 1965).
+
+    Kase, S. and Matsuo, T., J. Polym. Sci. A 3 (1965) 2541-2554. Validity (approximate, not
+    checked against the primary source): threadline Re about 20 to 200.
+    """
+
+    name: str = "kase-matsuo"
+    a: float = 0.37
+    p: float = 0.61
+    re_min: float = 20.0
+    re_max: float = 200.0
+    source: str = "Kase & Matsuo, J. Polym. Sci. A 3 (1965) 2541"
+
+
+@dataclass(frozen=True, kw_only=True)
+class MunsonLaw(DragLaw):
+    """Cylinder cross-flow fit ``C_n = 5.93 / sqrt(Re) + 1.17``.
+
+    Validity: Re >= 10 (PHYSICS.md sec. 5); the upper bound 1e5 is a judgement (subcritical
+    cylinder, no drag crisis). Labelled "Munson" in the public spectralDNS fibre code (the
+    name suggests a fit to the cylinder drag curve of Munson, Young & Okiishi, Fundamentals of
+    Fluid Mechanics; not checked). It is 14 % above White's correlation at Re = 10, 21-22 % at
+    Re = 30-200 and 41 % at Re = 1e3. Below Re = 10 it underestimates the drag (no Oseen log).
+    """
+
+    name: str = "munson"
+    re_min: float = 10.0
+    re_max: float = 1.0e5
+    source: str = "spectralDNS fibre code ('Munson'); PHYSICS.md sec. 5"
+
+    def _coefficient(self, re: FloatArray) -> FloatArray:
+        return 5.93 / np.sqrt(re) + 1.17
+
+    def _derivative(self, re: FloatArray) -> FloatArray:
+        return -2.965 * re**-1.5
+
+    def _reduced(self, re: FloatArray) -> FloatArray:
+        return 5.93 * np.sqrt(re) + 1.17 * re
+
+    def _reduced_derivative(self, re: FloatArray) -> FloatArray:
+        return 2.965 / np.sqrt(re) + 1.17
+
+
+@dataclass(frozen=True, kw_only=True)
+class _KaplunLaw(DragLaw):
+    """Kaplun's (1957) low-Re cylinder drag ``C = (8 pi / Re) eps (1 - 0.87 eps^2)``.
+
+    ``eps = 1 / (1/2 - gamma_E - ln(Re / 8))``; Re = rho U d / mu on the diameter. Kaplun, S.,
+    J. Math. Mech. 6 (1957) 595-603. Valid for Re << 1 (used below Re = 0.1); eps has a pole at
+    Re = 8 exp(1/2 - gamma_E) = 7.4, so this law is only used inside a blend.
+    """
+
+    name: str = "kaplun"
+    re_min: float = 0.0
+    re_max: float = 0.1
+    source: str = "Kaplun, J. Math. Mech. 6 (1957) 595"
+    # Re C -> 0 (eps -> 0 logarithmically: Stokes' paradox); d(Re C)/dRe -> +inf.
+    _at_zero: tuple[float, float, float, float] = field(
+        default=(math.inf, -math.inf, 0.0, math.inf), repr=False, compare=False
+    )
+
+    @staticmethod
+    def _eps(re: FloatArray) -> FloatArray:
+        return 1.0 / (0.5 - EULER_GAMMA - np.log(re / 8.0))
+
+    def _reduced(self, re: FloatArray) -> FloatArray:
+        eps = self._eps(re)
+        return 8.0 * np.pi * eps * (1.0 - 0.87 * eps**2)
+
+    def _reduced_derivative(self, re: FloatArray) -> FloatArray:
+        # d eps / d Re = eps^2 / Re
+        eps = self._eps(re)
+        return 8.0 * np.pi * (1.0 - 2.61 * eps**2) * eps**2 / re
+
+    def _coefficient(self, re: FloatArray) -> FloatArray:
+        return self._reduced(re) / re
+
+    def _derivative(self, re: FloatArray) -> FloatArray:
+        eps = self._eps(re)
+        return 8.0 * np.pi * eps * (eps * (1.0 - 2.61 * eps**2) - (1.0 - 0.87 * eps**2)) / re**2
+
+
+@dataclass(frozen=True, kw_only=True)
+class BlendedLaw(DragLaw):
+    """``low`` below ``re_low``, ``high`` from ``re_high`` on, a log-log bridge between.
+
+    With ``smooth=True`` the bridge is the cubic Hermite polynomial in (ln Re, ln C) that matches
+    value and slope of both laws at both ends, so the blend is C1 (and monotone when the end
+    slopes allow it; checked for the registered laws). With ``smooth=False`` it is the straight
+    line in log-log (C0, slope jumps at both ends). ``re_low == re_high`` switches without a
+    bridge (discontinuous unless the two laws happen to agree there).
+    """
+
+    low: DragLaw
+    high: DragLaw
+    re_low: float
+    re_high: float
+    smooth: bool = True
+    _nodes: tuple[float, float, float, float, float, float] = field(
+        init=False, repr=False, compare=False, default=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    )
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.re_low <= self.re_high:
+            raise ConfigError(
+                f"drag law {self.name!r}: need 0 < re_low <= re_high; "
+                f"got {self.re_low}, {self.re_high}"
+            )
+        lo = np.array([self.re_low])
+        hi = np.array([self.re_high])
+        y0 = float(np.log(self.low._coefficient(lo))[0])
+        y1 = float(np.log(self.high._coefficient(hi))[0])
+        # log-log slopes  d ln C / d ln Re = Re C' / C
+        m0 = float((lo * self.low._derivative(lo) / self.low._coefficient(lo))[0])
+        m1 = float((hi * self.high._derivative(hi) / self.high._coefficient(hi))[0])
+        nodes = (math.log(self.re_low), math.log(self.re_high), y0, y1, m0, m1)
+        object.__setattr__(self, "_nodes", nodes)
+        object.__setattr__(
+            self,
+            "_at_zero",
+            (
+                self.low._at_zero[0],
+                self.low._at_zero[1],
+                self.low._at_zero[2],
+                self.low._at_zero[3],
+            ),
+        )
+
+    def _bridge(self, re: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """ln C and d ln C / d ln Re on the bridge."""
+        x0, x1, y0, y1, m0, m1 = self._nodes
+        h = x1 - x0
+        s = (np.log(re) - x0) / h
+        if not self.smooth:
+            return y0 + (y1 - y0) * s, np.full_like(s, (y1 - y0) / h)
+        # cubic Hermite basis on [0, 1]
+        h00 = (1.0 + 2.0 * s) * (1.0 - s) ** 2
+        h10 = s * (1.0 - s) ** 2
+        h01 = s**2 * (3.0 - 2.0 * s)
+        h11 = s**2 * (s - 1.0)
+        y = h00 * y0 + h10 * h * m0 + h01 * y1 + h11 * h * m1
+        d00 = 6.0 * s**2 - 6.0 * s
+        d10 = 3.0 * s**2 - 4.0 * s + 1.0
+        d01 = -d00
+        d11 = 3.0 * s**2 - 2.0 * s
+        dy = (d00 * y0 + d01 * y1) / h + d10 * m0 + d11 * m1
+        return y, dy
+
+    def _piecewise(self, re: FloatArray, which: int) -> FloatArray:
+        out = np.empty_like(re)
+        m_lo = re < self.re_low
+        m_hi = re >= self.re_high
+        m_mid = ~(m_lo | m_hi)
+        for law, mask in ((self.low, m_lo), (self.high, m_hi)):
+            if np.any(mask):
+                fn = (law._coefficient, law._derivative, law._reduced, law._reduced_derivative)
+                out[mask] = fn[which](re[mask])
+        if np.any(m_mid):
+            r = re[m_mid]
+            y, dy = self._bridge(r)
+            c = np.exp(y)
+            if which == 0:
+                out[m_mid] = c
+            elif which == 1:
+                out[m_mid] = c * dy / r
+            elif which == 2:
+                out[m_mid] = r * c
+            else:
+                out[m_mid] = c * (1.0 + dy)
+        return out
+
+    def _coefficient(self, re: FloatArray) -> FloatArray:
+        return self._piecewise(re, 0)
+
+    def _derivative(self, re: FloatArray) -> FloatArray:
+        return self._piecewise(re, 1)
+
+    def _reduced(self, re: FloatArray) -> FloatArray:
+        return self._piecewise(re, 2)
+
+    def _reduced_derivative(self, re: FloatArray) -> FloatArray:
+        return self._piecewise(re, 3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MunsonKaplunLaw(BlendedLaw):
+    """Default normal law: Kaplun (1957) for Re < 0.1, Munson fit for Re >= 10, bridged.
+
+    ``C_n = (8 pi / Re) eps (1 - 0.87 eps^2)``, ``eps = 1 / (1/2 - gamma_E - ln(Re/8))`` for
+    Re < 0.1; ``C_n = 5.93 / sqrt(Re) + 1.17`` for Re >= 10; between them a log-log bridge,
+    cubic Hermite (C1, monotone: end slopes -0.792 and -0.308 against a chord of -0.631) by
+    default, or straight (C0, as in PHYSICS.md and the spectralDNS code) with ``smooth=False``.
+    Validity 0 < Re <= 1e5 (the bridge 0.1 < Re < 10 is an interpolation, about +-10 % like
+    the correlations). Re C -> 0 logarithmically as Re -> 0 (Stokes' paradox).
+    """
+
+    name: str = "munson-kaplun"
+    low: DragLaw = field(default_factory=_KaplunLaw)
+    high: DragLaw = field(default_factory=MunsonLaw)
+    re_low: float = 0.1
+    re_high: float = 10.0
+    re_min: float = 0.0
+    re_max: float = 1.0e5
+    smoothness: str = "C1"
+    branch_points: tuple[float, ...] = (0.1, 10.0)
+    source: str = (
+        "Kaplun, J. Math. Mech. 6 (1957) 595 (Re < 0.1); 'Munson' fit 5.93/sqrt(Re) + 1.17 "
+        "(Re >= 10) as in the spectralDNS fibre code and PHYSICS.md sec. 5"
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class WhiteLaw(DragLaw):
+    """White (1991) cylinder correlation.
+
+    ``C_D = 1.18 + 6.8 Re^-0.89 + 1.96 Re^-0.5 - 0.0004 Re / (1 + 3.64e-7 Re^2)``, valid for
+    1e-4 <= Re <= 2e5 (about +-10 %). White, F. M., Viscous Fluid Flow, 2nd ed., McGraw-Hill
+    (1991), sec. 3-9. C ~ 6.8 Re^-0.89 as Re -> 0, so Re C -> 0.
+    """
+
+    name: str = "white"
+    re_min: float = 1.0e-4
+    re_max: float = 2.0e5
+    source: str = "White, Viscous Fluid Flow, 2nd ed. (1991)"
+
+    def _coefficient(self, re: FloatArray) -> FloatArray:
+        return 1.18 + 6.8 * re**-0.89 + 1.96 / np.sqrt(re) - 0.0004 * re / (1.0 + 3.64e-7 * re**2)
+
+    def _derivative(self, re: FloatArray) -> FloatArray:
+        q = 1.0 + 3.64e-7 * re**2
+        return -0.89 * 6.8 * re**-1.89 - 0.98 * re**-1.5 - 0.0004 * (1.0 - 3.64e-7 * re**2) / q**2
+
+    def _reduced(self, re: FloatArray) -> FloatArray:
+        return (
+            1.18 * re
+            + 6.8 * re**0.11
+            + 1.96 * np.sqrt(re)
+            - 0.0004 * re**2 / (1.0 + 3.64e-7 * re**2)
+        )
+
+    def _reduced_derivative(self, re: FloatArray) -> FloatArray:
+        q = 1.0 + 3.64e-7 * re**2
+        return 1.18 + 0.11 * 6.8 * re**-0.89 + 0.98 / np.sqrt(re) - 0.0008 * re / q**2
+
+
+@dataclass(frozen=True, kw_only=True)
+class Cotton1977Law(BlendedLaw):
+    """Measured single cotton fibres, Textile Res. J. 47(5) (1977).
+
+    ``C_d = 10.35 Re^-0.825`` for 0.07 < Re < 0.8 and ``10.8 Re^-0.876`` for 0.8 < Re < 3.
+    The two published fits disagree by 5.5 % at Re = 0.8 (within their scatter). The default
+    ("cotton-1977") removes the jump with a C1 cubic Hermite log-log bridge over
+    0.7 < Re < 0.9; "cotton-1977-piecewise" switches at 0.8 exactly as published. Validity
+    0.07 < Re < 3; outside it the end fits are extrapolated (at the nozzle's Re ~ 70 this law
+    gives about 1/7 of the cylinder drag: do not use it there).
+    """
+
+    name: str = "cotton-1977"
+    low: DragLaw = field(
+        default_factory=lambda: PowerLaw(
+            name="cotton-1977-low", a=10.35, p=0.825, re_min=0.07, re_max=0.8, source="TRJ 1977"
+        )
+    )
+    high: DragLaw = field(
+        default_factory=lambda: PowerLaw(
+            name="cotton-1977-high", a=10.8, p=0.876, re_min=0.8, re_max=3.0, source="TRJ 1977"
+        )
+    )
+    re_low: float = 0.7
+    re_high: float = 0.9
+    re_min: float = 0.07
+    re_max: float = 3.0
+    smoothness: str = "C1"
+    branch_points: tuple[float, ...] = (0.7, 0.9)
+    source: str = "single cotton fibres, Textile Research Journal 47(5) (1977)"
+
+
+@dataclass(frozen=True, kw_only=True)
+class KellerRubinowLaw(DragLaw):
+    """Slender-body (Stokes-flow) tangential coefficient, after Keller & Rubinow (1976).
+
+    Tangential force per length on a straight rod of length L, radius a = d/2, in Stokes flow:
+    ``f_t = 2 pi mu w_t / Lam``, ``Lam = ln(L/a) + ln 2 - 3/2 - (1 - pi^2/12) / ln(L/a)``.
+    In the form ``f_t = 1/2 rho d pi C_t |w_t| w_t`` this is ``C_t = 4 / (Re Lam)``. Source:
+    the expression as implemented (labelled Keller-Rubinow) in the public spectralDNS fibre
+    code, ``(4 pi / Re) / Lam`` there with ``ln(2 L/d) = ln(L/a)``; the pi of that form is
+    moved into the wetted perimeter here. The leading terms ``ln(L/a) - 0.807`` reproduce Cox
+    (1970)'s parallel drag of a cylinder, ``2 pi mu U L / (ln(L/a) - 0.807)`` (checked in the
+    tests); the ``1/ln`` term was not checked against Keller & Rubinow, J. Fluid Mech. 75 (1976)
+    705. Validity: Re_L = Re L/d << 1, i.e. Re below about d/L (3e-4 for the paper's fibre):
+    irrelevant at nozzle speeds, offered for creeping-flow checks.
+    """
+
+    name: str = "keller-rubinow"
+    aspect_ratio: float = 3600.0
+    re_min: float = 0.0
+    re_max: float = 1.0 / 3600.0
+    source: str = (
+        "Keller & Rubinow, J. Fluid Mech. 75 (1976) 705, as implemented in the spectralDNS fibre "
+        "code; leading terms = Cox, J. Fluid Mech. 44 (1970) 791"
+    )
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.aspect_ratio) and self.aspect_ratio >= 10.0):
+            raise ConfigError(
+                "drag law 'keller-rubinow' needs aspect_ratio = L/d >= 10 (slender body); "
+                f"got {self.aspect_ratio!r}"
+            )
+        lam = self.lam
+        object.__setattr__(self, "re_max", 1.0 / self.aspect_ratio)
+        object.__setattr__(self, "_at_zero", (math.inf, -math.inf, 4.0 / lam, 0.0))
+
+    @property
+    def lam(self) -> float:
+        """Lambda = ln(L/a) + ln 2 - 3/2 - (1 - pi^2/12)/ln(L/a), with L/a = 2 L/d."""
+        ell = math.log(2.0 * self.aspect_ratio)
+        return ell + math.log(2.0) - 1.5 - (1.0 - math.pi**2 / 12.0) / ell
+
+    def configured(self, aspect_ratio: float) -> DragLaw:
+        return dataclasses.replace(self, aspect_ratio=aspect_ratio)
+
+    def _coefficient(self, re: FloatArray) -> FloatArray:
+        return 4.0 / (self.lam * re)
+
+    def _derivative(self, re: FloatArray) -> FloatArray:
+        return -4.0 / (self.lam * re**2)
+
+    def _reduced(self, re: FloatArray) -> FloatArray:
+        return np.full_like(re, 4.0 / self.lam)
+
+    def _reduced_derivative(self, re: FloatArray) -> FloatArray:
+        return np.zeros_like(re)
+
+
+NORMAL_DRAG_LAWS: dict[str, DragLaw] = {
+    law.name: law
+    for law in (
+        MunsonKaplunLaw(),
+        MunsonKaplunLaw(name="munson-kaplun-loglinear", smooth=False, smoothness="C0"),
+        MunsonLaw(),
+        WhiteLaw(),
+        Cotton1977Law(),
+        Cotton1977Law(
+            name="cotton-1977-piecewise",
+            re_low=0.8,
+            re_high=0.8,
+            smoothness="discontinuous",
+            branch_points=(0.8,),
+        ),
+    )
+}
+"""Normal (cross-flow) drag laws by name; add a :class:`DragLaw` here to make it selectable."""
+
+TANGENTIAL_DRAG_LAWS: dict[str, DragLaw] = {
+    law.name: law for law in (SqrtTangentialLaw(), KaseMatsuoLaw(), KellerRubinowLaw())
+}
+"""Tangential (skin-friction) drag laws by name."""
+
+
+# --------------------------------------------------------------------------------------------
+# Model selection
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DragModel:
+    """Which coefficient laws the drag uses, and its regularisation.
+
+    Parameters
+    ----------
+    normal : key of :data:`NORMAL_DRAG_LAWS` (default "munson-kaplun").
+    tangential : key of :data:`TANGENTIAL_DRAG_LAWS` (default "sqrt").
+    aspect_ratio : fibre slenderness L/d, used only by slender-body laws ("keller-rubinow");
+        default 3600 (the paper's 38 mm x 10.56 um viscose).
+    velocity_floor : delta (m/s) in ``|w| -> sqrt(|w|^2 + delta^2)``; > 0. Default 1e-9 m/s.
+
+    Raises
+    ------
+    ConfigError
+        Unknown law name (the message lists the allowed ones) or a bad number.
+    """
+
+    normal: str = "munson-kaplun"
+    tangential: str = "sqrt"
+    aspect_ratio: float = 3600.0
+    velocity_floor: float = 1.0e-9
+
+    def __post_init__(self) -> None:
+        for key, registry in (
+            ("normal", NORMAL_DRAG_LAWS),
+            ("tangential", TANGENTIAL_DRAG_LAWS),
+        ):
+            value = getattr(self, key)
+            if not isinstance(value, str) or value not in registry:
+                allowed = ", ".join(repr(k) for k in registry)
+                raise ConfigError(
+                    f"drag model: {key} law {value!r} is unknown; allowed values: {allowed}"
+                )
+        for key in ("aspect_ratio", "velocity_floor"):
+            value = getattr(self, key)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, numbers.Real)
+                or not math.isfinite(value)
+                or value <= 0.0
+            ):
+                raise ConfigError(f"drag model: {key} must be a finite number > 0; got {value!r}")
+        # Build once so that a bad law parameter (e.g. aspect_ratio for keller-rubinow) is
+        # reported now, not in the middle of a solve.
+        _ = self.tangential_law
+
+    @property
+    def normal_law(self) -> DragLaw:
+        """The normal-drag law object."""
+        return NORMAL_DRAG_LAWS[self.normal].configured(self.aspect_ratio)
+
+    @property
+    def tangential_law(self) -> DragLaw:
+        """The tangential-drag law object."""
+        return TANGENTIAL_DRAG_LAWS[self.tangential].configured(self.aspect_ratio)
+
+
+DEFAULT_DRAG_MODEL = DragModel()
+
+
+def make_drag_model(
+    normal: str = "munson-kaplun",
+    tangential: str = "sqrt",
+    *,
+    aspect_ratio: float = 3600.0,
+    velocity_floor: float = 1.0e-9,
+) -> DragModel:
+    """Build a :class:`DragModel`; ConfigError (naming the allowed values) on bad input."""
+    return DragModel(
+        normal=normal,
+        tangential=tangential,
+        aspect_ratio=aspect_ratio,
+        velocity_floor=velocity_floor,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Load per unit length
+# --------------------------------------------------------------------------------------------
+
+
+def reynolds_number(speed: ArrayLike, d: ArrayLike, rho: ArrayLike, mu: ArrayLike) -> FloatArray:
+    """``Re = rho |speed| d / mu`` (dimensionless), broadcast over the arguments (SI units)."""
+    s = np.abs(np.asarray(speed, dtype=np.float64))
+    return np.asarray(
+        np.asarray(rho, dtype=np.float64)
+        * s
+        * np.asarray(d, dtype=np.float64)
+        / np.asarray(mu, dtype=np.float64)
+    )
+
+
+def _as_points(x: ArrayLike, name: str) -> FloatArray:
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be an (n, 3) array of floats") from exc
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise InputError(f"{name} must have shape (n, 3); got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{name} contains NaN or infinite values")
+    return a
+
+
+def _as_positive(x: ArrayLike, name: str, unit: str, n: int) -> FloatArray:
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a positive number ({unit}) or (n,) array") from exc
+    if a.ndim > 1 or (a.ndim == 1 and a.shape[0] != n):
+        raise InputError(f"{name} must be a scalar or have shape ({n},); got {a.shape}")
+    if not np.all(np.isfinite(a)) or np.any(a <= 0.0):
+        raise InputError(f"{name} must be finite and > 0 ({unit}); got {x!r}")
+    return np.broadcast_to(a, (n,))
+
+
+@dataclass(frozen=True)
+class _Kinematics:
+    t: FloatArray  # (n, 3) unit tangent
+    elen: FloatArray  # (n,) |e|
+    a: FloatArray  # (n,) w . t
+    wn: FloatArray  # (n, 3)
+    sn: FloatArray  # (n,) regularised |w_n|
+    st: FloatArray  # (n,) regularised |w_t|
+    k: FloatArray  # (n,) rho d / mu  (s/m)
+    half_mu: FloatArray  # (n,)
+    gn: FloatArray  # (n,) Re_n C_n
+    gt: FloatArray  # (n,) Re_t C_t
+
+
+def _kinematics(
+    w: ArrayLike, tangent: ArrayLike, d: ArrayLike, rho: ArrayLike, mu: ArrayLike, model: Any
+) -> tuple[_Kinematics, DragLaw, DragLaw]:
+    if not isinstance(model, DragModel):
+        raise InputError(
+            f"model must be a DragModel (see make_drag_model); got {type(model).__name__}"
+        )
+    wv = _as_points(w, "w")
+    e = _as_points(tangent, "tangent")
+    n = wv.shape[0]
+    if e.shape[0] != n:
+        raise InputError(f"w and tangent must have the same length; got {n} and {e.shape[0]}")
+    dd = _as_positive(d, "d (fibre diameter)", "m", n)
+    rr = _as_positive(rho, "rho (air density)", "kg/m3", n)
+    mm = _as_positive(mu, "mu (air viscosity)", "Pa s", n)
+    elen = np.sqrt(np.einsum("ij,ij->i", e, e))
+    if np.any(elen == 0.0):
+        bad = np.flatnonzero(elen == 0.0)[:5].tolist()
+        raise InputError(f"tangent has zero length at rows {bad}: the segment has no direction")
+    t = e / elen[:, None]
+    a = np.einsum("ij,ij->i", wv, t)
+    wn = wv - a[:, None] * t
+    delta2 = model.velocity_floor**2
+    sn = np.sqrt(np.einsum("ij,ij->i", wn, wn) + delta2)
+    st = np.sqrt(a * a + delta2)
+    k = rr * dd / mm
+    normal, tangential = model.normal_law, model.tangential_law
+    gn = normal.re_times_coefficient(k * sn)
+    gt = tangential.re_times_coefficient(k * st)
+    kin = _Kinematics(t, elen, a, wn, sn, st, k, 0.5 * mm, gn, gt)
+    return kin, normal, tangential
+
+
+def _force(kin: _Kinematics) -> FloatArray:
+    """f = mu/2 (g_n w_n + pi g_t w_t), the one expression both public functions use."""
+    wt = kin.a[:, None] * kin.t
+    return kin.half_mu[:, None] * (kin.gn[:, None] * kin.wn + np.pi * kin.gt[:, None] * wt)
+
+
+def drag_per_length(
+    w: ArrayLike,
+    tangent: ArrayLike,
+    d: ArrayLike,
+    rho: ArrayLike,
+    mu: ArrayLike,
+    model: DragModel = DEFAULT_DRAG_MODEL,
+) -> FloatArray:
+    """Aerodynamic load per unit length on fibre segments (PHYSICS.md sec. 5).
+
+    ``f = 1/2 rho d (C_n(Re_n) |w_n| w_n + pi C_t(Re_t) |w_t| w_t)``, with the magnitudes
+    regularised by ``model.velocity_floor`` (see the module docstring).
+
+    Parameters
+    ----------
+    w : (n, 3) relative velocity u_air - v_fibre (m/s).
+    tangent : (n, 3) tangent vectors, any positive length (e.g. e = x_b - x_a, m); normalised
+        inside.
+    d : fibre diameter (m), scalar or (n,).
+    rho : air density (kg/m3), scalar or (n,).
+    mu : air dynamic viscosity (Pa s), scalar or (n,).
+    model : which coefficient laws (:class:`DragModel`).
+
+    Returns
+    -------
+    f : (n, 3) force per unit length on the fibre (N/m), along w_n and w_t.
+
+    Raises
+    ------
+    InputError
+        Wrong shapes, non-finite values, non-positive d/rho/mu or a zero tangent.
+    """
+    kin, _, _ = _kinematics(w, tangent, d, rho, mu, model)
+    return _force(kin)
+
+
+def drag_per_length_jacobian(
+    w: ArrayLike,
+    tangent: ArrayLike,
+    d: ArrayLike,
+    rho: ArrayLike,
+    mu: ArrayLike,
+    model: DragModel = DEFAULT_DRAG_MODEL,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Drag per unit length and its analytic derivatives.
+
+    Same arguments as :func:`drag_per_length`.
+
+    Returns
+    -------
+    f : (n, 3) force per unit length (N/m).
+    df_dw : (n, 3, 3) ``df_i / dw_j`` (N s/m2); chain with ``dw/dv_fibre = -I`` and
+        ``dw/dx = grad u_air``.
+    df_dt : (n, 3, 3) ``df_i / de_j`` with respect to the *unnormalised* tangent vector
+        ``e = tangent`` as passed (N/m2 when e is a length), i.e. including the derivative
+        of the normalisation ``dt/de = (I - t t^T) / |e|``; chain it into nodal positions with
+        ``de/dx_b = I``, ``de/dx_a = -I``. Its null direction is e itself (f depends on the
+        direction of e only).
+
+    Notes
+    -----
+    With ``a = w.t``, ``P = t t^T``, ``Q = I - P``, ``g = Re C``, ``k = rho d / mu``::
+
+        f      = mu/2 (g_n w_n + pi g_t a t)
+        df/dw  = mu/2 [g_n Q + g_n' k w_n w_n^T / s_n + pi (g_t + g_t' k a^2 / s_t) P]
+        df/de  = mu/(2|e|) [(pi g_t - g_n)(t w_n^T + a Q) - g_n' k (a / s_n) w_n w_n^T
+                            + pi g_t' k (a^2 / s_t) t w_n^T]
+
+    where s are the regularised magnitudes. Every term is bounded as w_n or w_t -> 0.
+    """
+    kin, normal, tangential = _kinematics(w, tangent, d, rho, mu, model)
+    t, a, wn, sn, st, k = kin.t, kin.a, kin.wn, kin.sn, kin.st, kin.k
+    gn, gt = kin.gn, kin.gt
+    dgn = normal.re_times_coefficient_derivative(k * sn)
+    dgt = tangential.re_times_coefficient_derivative(k * st)
+    c = kin.half_mu
+
+    f = _force(kin)
+
+    eye = np.eye(3)
+    P = t[:, :, None] * t[:, None, :]
+    Q = eye - P
+    wnwn = wn[:, :, None] * wn[:, None, :]
+    twn = t[:, :, None] * wn[:, None, :]
+
+    df_dw = c[:, None, None] * (
+        gn[:, None, None] * Q
+        + (dgn * k / sn)[:, None, None] * wnwn
+        + (np.pi * (gt + dgt * k * a * a / st))[:, None, None] * P
+    )
+    df_dt = (c / kin.elen)[:, None, None] * (
+        (np.pi * gt - gn)[:, None, None] * (twn + a[:, None, None] * Q)
+        - (dgn * k * a / sn)[:, None, None] * wnwn
+        + (np.pi * dgt * k * a * a / st)[:, None, None] * twn
+    )
+    return f, df_dw, df_dt

@@ -1,0 +1,44 @@
+"""Linear algebra for the rod equations: banded LU (LAPACK dgbtrf / dgbtrs).
+
+The chain of two-node elements gives a band of half-width 11 (six DOFs per node). A banded
+factorisation costs O(n) time and memory; the whole system is never factorised densely. The
+factorisation is kept so that Newton's monotonicity test can reuse it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import lapack
+
+from vortexfiber.errors import SolverError
+from vortexfiber.rod.assembly import BAND
+
+__all__ = ["BandLU", "solve_band"]
+
+
+class BandLU:
+    """LU factorisation of a band matrix in the layout of :mod:`vortexfiber.rod.assembly`.
+
+    The array is factorised in place (it is consumed).
+    """
+
+    def __init__(self, ab: np.ndarray) -> None:
+        lu, piv, info = lapack.dgbtrf(ab, BAND, BAND, overwrite_ab=1)
+        if info != 0:
+            raise SolverError(
+                "the tangent matrix is singular: the rod can move without resistance (check "
+                "the constraints: clamp or pin a node) or a stiffness is zero"
+            )
+        self._lu = lu
+        self._piv = piv
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        x, info = lapack.dgbtrs(self._lu, BAND, BAND, rhs, self._piv)
+        if info != 0 or not np.all(np.isfinite(x)):
+            raise SolverError("the linear solve produced NaN or infinity (singular tangent)")
+        return x
+
+
+def solve_band(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve ``A x = rhs`` for ``A`` in band storage (consumes ``ab``)."""
+    return BandLU(ab).solve(rhs)

@@ -1,0 +1,178 @@
+"""Newton-Raphson on the rod's configuration manifold, with backtracking line search.
+
+The update is multiplicative for rotations (``q <- exp(alpha d_theta) q``) and additive for
+positions. The tangent is the exact derivative of the residual along that update, so the
+iteration converges quadratically near a solution.
+
+Steps are damped in three ways: (1) a trust region caps the rotation any node may take in one
+step (``max_rotation``); (2) a step whose residual is not finite is halved; (3) optionally a
+line search, ``line_search = "residual"`` (backtracking on the scaled residual norm, Armijo) or
+``"monotone"`` (Deuflhard's natural monotonicity test, NLEQ-ERR, Deuflhard 2004 sec. 3.3: the
+simplified correction ``K^{-1} r(x + alpha d)`` with the old factorisation must be smaller than
+``d``). The default is ``"none"``: for nearly inextensible rods the first full Newton step of an
+increment raises the axial residual by orders of magnitude (positions move along straight
+lines while rotations follow the exponential map) and both tests reject it, although Newton
+converges quadratically from there. Increments that fail are cut by the load stepping.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from vortexfiber.rod.assembly import update_state, update_state_geometric
+from vortexfiber.rod.mesh import RodState
+from vortexfiber.errors import SolverError
+from vortexfiber.solvers.linalg import BandLU
+
+LINE_SEARCHES = ("none", "residual", "monotone")
+
+__all__ = ["LINE_SEARCHES", "NewtonResult", "NewtonSettings", "newton", "scaled_norm"]
+
+ResidualFn = Callable[[RodState, bool], tuple[np.ndarray, np.ndarray | None, float]]
+
+
+@dataclass(frozen=True, kw_only=True)
+class NewtonSettings:
+    """Newton iteration settings.
+
+    tolerance : converged when the scaled residual norm is below ``tolerance`` times the
+        reference force (the largest of internal force, external force and EI/L^2).
+    increment_tolerance : or when the scaled increment (m/L and rad) falls below this and the
+        residual is below ``100 * tolerance`` (round-off floor of stiff penalty terms).
+    max_iterations : per solve.
+    line_search : "none", "residual" or "monotone" (halving, at most ``max_cuts`` times).
+    max_rotation : largest rotation increment (rad) a single Newton step may apply to a node;
+        larger steps are scaled down (a trust region for the first iterations).
+    """
+
+    tolerance: float = 1e-9
+    increment_tolerance: float = 1e-12
+    max_iterations: int = 30
+    line_search: str = "none"
+    max_cuts: int = 8
+    max_rotation: float = 1.0
+    divergence: float = 1e12
+
+    def __post_init__(self) -> None:
+        from vortexfiber.errors import InputError
+
+        if self.line_search not in LINE_SEARCHES:
+            raise InputError(
+                f"line_search = {self.line_search!r}; allowed: {', '.join(LINE_SEARCHES)}"
+            )
+        if self.max_iterations < 1 or not self.tolerance > 0:
+            raise InputError("max_iterations must be >= 1 and tolerance > 0")
+
+
+@dataclass
+class NewtonResult:
+    state: RodState
+    converged: bool
+    iterations: int
+    residuals: list[float]
+    line_search_cuts: int
+    reason: str
+
+
+def scaled_norm(r: np.ndarray, length: float) -> float:
+    """Max-norm of a generalised force vector with moments divided by ``length``."""
+    rr = r.reshape(-1, 6)
+    return float(max(np.max(np.abs(rr[:, :3])), np.max(np.abs(rr[:, 3:])) / length))
+
+
+def increment_norm(d: np.ndarray, length: float) -> float:
+    """Max-norm of a DOF increment with translations divided by ``length`` (m/L and rad)."""
+    dd = d.reshape(-1, 6)
+    return float(max(np.max(np.abs(dd[:, :3])) / length, np.max(np.abs(dd[:, 3:]))))
+
+
+def newton(
+    residual: ResidualFn,
+    state: RodState,
+    length: float,
+    settings: NewtonSettings,
+    floor: float = 0.0,
+    reference: float = 0.0,
+    anchor: int = -1,
+) -> NewtonResult:
+    """Solve ``residual(state) = 0`` from ``state``.
+
+    ``residual(state, tangent)`` returns ``(r, ab, reference_force)``: the residual (6n,), the
+    band matrix (or None) and the external force scale (N) for the relative criterion (taken
+    at the start state, at least ``reference``). ``floor`` (N) is the round-off level of the
+    residual (stiff penalty terms make it larger than machine precision times the load): a
+    residual below it counts as converged. ``anchor`` >= 0 selects the chord-rotating update
+    (:func:`update_state_geometric`) anchored at that node; use it only when no other node
+    has a fixed position.
+    """
+    x = state.positions.copy()
+    q = state.quaternions.copy()
+    xt = np.empty_like(x)
+    qt = np.empty_like(q)
+    r, ab, ref = residual(RodState(x, q), True)
+    # one force scale for the whole solve, so that successive residuals compare like with like
+    ref = max(ref, reference)
+    tol = max(settings.tolerance, floor / ref) if ref > 0 else settings.tolerance
+    res = scaled_norm(r, length) / ref
+    history = [res]
+    cuts = 0
+    first = res
+    for it in range(1, settings.max_iterations + 1):
+        if not np.isfinite(res):
+            return NewtonResult(RodState(x, q), False, it - 1, history, cuts, "residual is NaN")
+        if res <= tol:
+            return NewtonResult(RodState(x, q), True, it - 1, history, cuts, "residual")
+        assert ab is not None
+        try:
+            lu = BandLU(ab)
+        except SolverError:
+            return NewtonResult(RodState(x, q), False, it - 1, history, cuts, "singular tangent")
+        d = lu.solve(-r)
+        dnorm = increment_norm(d, length)
+        rot = float(np.max(np.linalg.norm(d.reshape(-1, 6)[:, 3:], axis=1)))
+        alpha = 1.0 if rot <= settings.max_rotation else settings.max_rotation / rot
+        for _ in range(settings.max_cuts + 1):
+            if anchor >= 0:
+                update_state_geometric(x, q, d, alpha, xt, qt, anchor)
+            else:
+                update_state(x, q, d, alpha, xt, qt)
+            r_t, ab_t, _ = residual(RodState(xt, qt), True)
+            res_t = scaled_norm(r_t, length) / ref
+            if not np.isfinite(res_t):
+                cuts += 1
+                alpha *= 0.5
+                continue
+            if res_t <= tol or settings.line_search == "none":
+                break
+            if settings.line_search == "residual":
+                if res_t <= (1.0 - 1e-4 * alpha) * res:
+                    break
+            elif increment_norm(lu.solve(-r_t), length) / dnorm <= 1.0 - 0.25 * alpha:
+                break
+            cuts += 1
+            alpha *= 0.5
+        if not np.isfinite(res_t):
+            return NewtonResult(
+                RodState(x, q), False, it, history, cuts, "no finite residual along the step"
+            )
+        x, xt = xt, x
+        q, qt = qt, q
+        r, ab, res = r_t, ab_t, res_t
+        history.append(res)
+        if res > settings.divergence * max(first, tol):
+            return NewtonResult(RodState(x, q), False, it, history, cuts, "diverged")
+        if res <= tol:
+            return NewtonResult(RodState(x, q), True, it, history, cuts, "residual")
+        if dnorm * alpha <= settings.increment_tolerance and res <= 100 * tol:
+            return NewtonResult(RodState(x, q), True, it, history, cuts, "increment")
+    return NewtonResult(
+        RodState(x, q),
+        False,
+        settings.max_iterations,
+        history,
+        cuts,
+        f"no convergence in {settings.max_iterations} iterations",
+    )

@@ -1,0 +1,31 @@
+"""Solve status and convergence records."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+__all__ = ["IncrementRecord", "Status"]
+
+
+class Status(enum.Enum):
+    """Outcome of a solve."""
+
+    CONVERGED = "converged"
+    FAILED = "failed"
+    MAX_INCREMENTS = "max_increments"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass
+class IncrementRecord:
+    """One load increment: load factor reached, Newton iterations, residual history."""
+
+    load_factor: float
+    step: float
+    iterations: int
+    residuals: list[float] = field(default_factory=list)
+    converged: bool = False
+    line_search_cuts: int = 0

@@ -1,0 +1,138 @@
+"""Benchmark cases with published references (see ``docs/validation.md``).
+
+Each case returns rows (case, quantity, reference, computed, tolerance); the command
+``vortexfiber validate`` prints them and exits non-zero if any fails.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from vortexfiber.problem import Model
+from vortexfiber.rod.mesh import Rod
+from vortexfiber.rod.section import Section
+from vortexfiber.solvers.stability import critical_load_factors
+from vortexfiber.solvers.static import solve_static
+
+__all__ = [
+    "CASES",
+    "MATTIASSON",
+    "ValidationRow",
+    "cantilever",
+    "mattiasson_tip",
+    "rollup_tip",
+    "run_validation",
+]
+
+# Mattiasson (1981) Table 1, P L^2 / EI -> (v/L, u/L, tip rotation in rad); rows not printed
+# there are the elliptic-integral (Bisshopp-Drucker) values, exact to five digits.
+MATTIASSON: dict[int, tuple[float, float, float]] = {
+    1: (0.30172, 0.05643, 0.46135),
+    2: (0.49346, 0.16064, 0.78175),
+    3: (0.60325, 0.25442, 0.98602),
+    4: (0.66996, 0.32894, 1.12124),
+    5: (0.71379, 0.38763, 1.21537),
+    6: (0.74457, 0.43459, 1.28370),
+    7: (0.76737, 0.47293, 1.33496),
+    8: (0.78498, 0.50483, 1.37443),
+    9: (0.79906, 0.53182, 1.40547),
+    10: (0.81061, 0.55500, 1.43029),
+}
+
+
+@dataclass(frozen=True)
+class ValidationRow:
+    case: str
+    quantity: str
+    reference: float
+    computed: float
+    tolerance: float
+    relative: bool = True
+
+    @property
+    def error(self) -> float:
+        err = abs(self.computed - self.reference)
+        return err / abs(self.reference) if self.relative and self.reference != 0 else err
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.error <= self.tolerance)
+
+
+def cantilever(n_elements: int, length: float = 1.0, EI: float = 1.0) -> Model:
+    """Straight cantilever along +x clamped at the origin, nearly inextensible and
+    unshearable (EA L^2 / EI = GA L^2 / EI = 1e7)."""
+    nodes = np.linspace([0.0, 0.0, 0.0], [length, 0.0, 0.0], n_elements + 1)
+    stiff = 1e7 * EI / length**2
+    section = Section(EA=stiff, GA=stiff, EI=EI, GJ=EI)
+    return Model(Rod(nodes, section)).clamp(0)
+
+
+def mattiasson_tip(load: float, n_elements: int, increments: int = 1) -> tuple[float, float, float]:
+    """(v/L, u/L, tip rotation) of the cantilever under a dead tip force P L^2/EI = load."""
+    model = cantilever(n_elements).add_force(-1, [0.0, load, 0.0])
+    sol = solve_static(model, increments=increments)
+    tip = sol.positions[-1, -1]
+    rot = sol.rotation_vectors[-1]
+    return float(tip[1]), float(1.0 - tip[0]), float(rot[2])
+
+
+def rollup_tip(turns: float, n_elements: int) -> tuple[np.ndarray, Model, np.ndarray]:
+    """Tip position of the cantilever rolled up by an end moment M = 2 pi turns EI / L."""
+    model = cantilever(n_elements).add_moment(-1, [0.0, 0.0, 2.0 * math.pi * turns])
+    sol = solve_static(model)
+    return sol.positions[-1, -1], model, sol.positions[-1]
+
+
+def _mattiasson(n_elements: int = 50) -> list[ValidationRow]:
+    rows = []
+    for p, (v, u, th) in MATTIASSON.items():
+        cv, cu, cth = mattiasson_tip(float(p), n_elements)
+        name = f"Mattiasson PL^2/EI={p} ({n_elements} el.)"
+        rows += [
+            ValidationRow(name, "v/L", v, cv, 1e-3),
+            ValidationRow(name, "u/L", u, cu, 1e-3),
+            ValidationRow(name, "theta", th, cth, 1e-3),
+        ]
+    return rows
+
+
+def _rollup() -> list[ValidationRow]:
+    rows = []
+    for turns in (1, 2):
+        tip, _, nodes = rollup_tip(turns, 20)
+        name = f"roll-up M={2 * turns}pi EI/L (20 el.)"
+        rows.append(ValidationRow(name, "|tip - clamp|/L", 0.0, float(np.linalg.norm(tip)), 1e-4, False))
+        radius = 1.0 / (2 * math.pi * turns)
+        dist = np.linalg.norm(nodes - np.array([0.0, radius, 0.0]), axis=1)
+        rows.append(
+            ValidationRow(name, "max |r_node - R|/L", 0.0, float(np.max(np.abs(dist - radius))), 1e-4, False)
+        )
+    return rows
+
+
+def _euler() -> list[ValidationRow]:
+    model = cantilever(40).add_force(-1, [-1.0, 0.0, 0.0])
+    lam = critical_load_factors(model, 2)
+    return [
+        ValidationRow("Euler column, clamped-free (40 el.)", "P_cr L^2/EI", math.pi**2 / 4, lam[0], 5e-3),
+        ValidationRow("Euler column, clamped-free (40 el.)", "P_cr2 L^2/EI", 9 * math.pi**2 / 4, lam[1], 5e-3),
+    ]
+
+
+CASES: dict[str, Callable[[], list[ValidationRow]]] = {
+    "mattiasson": _mattiasson,
+    "rollup": _rollup,
+    "euler": _euler,
+}
+
+
+def run_validation(names: list[str] | None = None) -> list[ValidationRow]:
+    rows: list[ValidationRow] = []
+    for name in names or list(CASES):
+        rows += CASES[name]()
+    return rows

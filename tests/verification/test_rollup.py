@@ -1,0 +1,66 @@
+"""Roll-up of a cantilever by an end moment (Simo & Vu-Quoc 1986, Ex. 7.1)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import vortexfiber as vf
+from vortexfiber.validation.cases import cantilever, rollup_tip
+
+
+@pytest.mark.parametrize("n", [5, 10, 20, 40])
+def test_full_circle_closes(n: int) -> None:
+    tip, _, nodes = rollup_tip(1, n)
+    # helicoidal elements are exact for constant curvature: round-off only
+    assert np.linalg.norm(tip) < 1e-4
+    assert np.linalg.norm(tip) < 1e-9
+    radius = 1 / (2 * math.pi)
+    dist = np.linalg.norm(nodes - [0.0, radius, 0.0], axis=1)
+    assert np.max(np.abs(dist - radius)) < 1e-9
+
+
+def test_two_loops() -> None:
+    tip, _, nodes = rollup_tip(2, 20)
+    assert np.linalg.norm(tip) < 1e-4
+    # the middle node has also come back to the clamp after one loop
+    assert np.linalg.norm(nodes[10]) < 1e-4
+
+
+@pytest.mark.parametrize("t", [0.5, 1.0, math.pi, 5.0])
+def test_arc_shape_for_any_moment(t: float) -> None:
+    model = cantilever(8).add_moment(-1, [0.0, 0.0, t])
+    sol = vf.solve_static(model)
+    tip = sol.positions[-1, -1]
+    assert tip[0] - 1.0 == pytest.approx(math.sin(t) / t - 1.0, abs=1e-9)
+    assert tip[1] == pytest.approx((1.0 - math.cos(t)) / t, abs=1e-9)
+    ang = sol.rotation_vectors[-1]
+    assert ang[2] == pytest.approx(t if t <= math.pi else t - 2 * math.pi, abs=1e-9)
+
+
+def test_quadratic_convergence_in_one_step() -> None:
+    # Simo & Vu-Quoc: M = 8 pi with L = 1, EI = 2, 5 elements, one load step (a 2-loop roll-up)
+    nodes = np.linspace([0, 0, 0], [1.0, 0, 0], 6)
+    model = vf.Model(vf.Rod(nodes, vf.Section(EA=2e7, GA=2e7, EI=2.0, GJ=2.0))).clamp(0)
+    model.add_moment(-1, [0, 0, 8 * math.pi])
+    settings = vf.StaticSettings(increments=1, growth=1.0, newton=vf.NewtonSettings(tolerance=1e-12))
+    sol = vf.solve_static(model, settings=settings)
+    assert np.linalg.norm(sol.positions[-1, -1]) < 1e-8
+    res = np.array(sol.history[-1].residuals)
+    # relative residuals: near the solution the exponent roughly doubles each iteration
+    # (quadratic convergence); the last step may stop early at the round-off floor
+    assert res[-1] < 1e-9
+    assert np.log(res[-1]) / np.log(res[-2]) > 1.8, res
+
+
+def test_quadratic_convergence_mattiasson() -> None:
+    model = cantilever(50).add_force(-1, [0.0, 10.0, 0.0])
+    settings = vf.StaticSettings(newton=vf.NewtonSettings(tolerance=1e-13))
+    res = np.array(vf.solve_static(model, settings=settings).history[-1].residuals)
+    tail = res[(res < 0.1) & (res > 1e-12)]
+    assert len(tail) >= 2
+    ratios = np.log(tail[1:]) / np.log(tail[:-1])
+    assert ratios[-1] > 1.8, res
+    assert np.all(ratios > 1.3), res
