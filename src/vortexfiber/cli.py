@@ -26,7 +26,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     rows = run_validation(names)
     w_case = max(len(r.case) for r in rows)
     w_q = max(len(r.quantity) for r in rows)
-    head = f"{'case':<{w_case}}  {'quantity':<{w_q}}  {'reference':>11}  {'computed':>11}  {'error':>9}  {'tol':>7}  result"
+    head = (
+        f"{'case':<{w_case}}  {'quantity':<{w_q}}  {'reference':>11}  {'computed':>11}  "
+        f"{'error':>9}  {'tol':>7}  result"
+    )
     print(head)
     print("-" * len(head))
     for r in rows:

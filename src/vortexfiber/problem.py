@@ -186,7 +186,9 @@ class Model:
                 if self.fixed[i, k]:
                     x[i, k] = ref.positions[i, k] + load_factor * self.prescribed_displacement[i, k]
             if self.fixed[i, 3:].all():
-                q[i] = quat_mul(quat_exp(load_factor * self.prescribed_rotation[i]), ref.quaternions[i])
+                q[i] = quat_mul(
+                    quat_exp(load_factor * self.prescribed_rotation[i]), ref.quaternions[i]
+                )
         return RodState(x, q)
 
     def external(
@@ -196,9 +198,7 @@ class Model:
         tangent: bool,
         velocities: np.ndarray | None = None,
     ) -> list[LoadTerms]:
-        return [
-            ld.evaluate(self.rod, state, load_factor, tangent, velocities) for ld in self.loads
-        ]
+        return [ld.evaluate(self.rod, state, load_factor, tangent, velocities) for ld in self.loads]
 
     def residual(
         self,
@@ -208,7 +208,7 @@ class Model:
         velocities: np.ndarray | None = None,
         extra: Sequence[LoadTerms] = (),
     ) -> tuple[np.ndarray, np.ndarray | None, list[LoadTerms]]:
-        """Residual (6n,) and banded tangent (34, 6n) (see assembly), Dirichlet rows replaced by identity.
+        """Residual (6n,) and banded tangent (34, 6n) (see assembly); fixed DOFs get identity rows.
 
         ``extra`` are further external terms (for example inertia in dynamics) added like loads.
         """
@@ -248,7 +248,13 @@ class Model:
         rod = self.rod
         return float(
             internal_energy(
-                state.positions, state.quaternions, rod.lengths, rod.gamma0, rod.kappa0, rod.cg, rod.ck
+                state.positions,
+                state.quaternions,
+                rod.lengths,
+                rod.gamma0,
+                rod.kappa0,
+                rod.cg,
+                rod.ck,
             )
         )
 

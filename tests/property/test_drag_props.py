@@ -16,7 +16,7 @@ from vortexfiber.loads.drag import (
 
 SMOOTH_NORMAL = [k for k, v in NORMAL_DRAG_LAWS.items() if v.smoothness != "discontinuous"]
 
-unit = st.tuples(*[st.floats(-1.0, 1.0) for _ in range(3)]).map(np.array)
+unit = st.tuples(*[st.floats(-1.0, 1.0, allow_subnormal=False) for _ in range(3)]).map(np.array)
 
 
 @st.composite

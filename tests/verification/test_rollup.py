@@ -45,7 +45,9 @@ def test_quadratic_convergence_in_one_step() -> None:
     nodes = np.linspace([0, 0, 0], [1.0, 0, 0], 6)
     model = vf.Model(vf.Rod(nodes, vf.Section(EA=2e7, GA=2e7, EI=2.0, GJ=2.0))).clamp(0)
     model.add_moment(-1, [0, 0, 8 * math.pi])
-    settings = vf.StaticSettings(increments=1, growth=1.0, newton=vf.NewtonSettings(tolerance=1e-12))
+    settings = vf.StaticSettings(
+        increments=1, growth=1.0, newton=vf.NewtonSettings(tolerance=1e-12)
+    )
     sol = vf.solve_static(model, settings=settings)
     assert np.linalg.norm(sol.positions[-1, -1]) < 1e-8
     res = np.array(sol.history[-1].residuals)

@@ -723,7 +723,7 @@ class GridFlow(BaseFlowField):
             extent += f", {m1} theta values" + (" (axisymmetric)" if m1 == 1 else " (periodic)")
         src = f"; source: {self.source}" if self.source else ""
         return (
-            f"flow field on a {self.coordinate_system} grid of {m0} x {m1} x {m2} nodes from "
+            f"flow field (m/s) on a {self.coordinate_system} grid of {m0} x {m1} x {m2} nodes from "
             f"{self.where} ({extent}), trilinear interpolation, out of bounds: "
             f"{self.out_of_bounds}{src}; air density {self.density:g} kg/m^3, viscosity "
             f"{self.viscosity:g} Pa s"

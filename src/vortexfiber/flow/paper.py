@@ -300,7 +300,7 @@ class PaperFlow(BaseFlowField):
             else ""
         )
         return (
-            "the seed paper's fitted fibre velocities (Han, Gao, Chen, eqs. 5-7, "
+            "the seed paper's fitted fibre velocities in m/s (Han, Gao, Chen, eqs. 5-7, "
             f"{self.reading} reading) used as air velocity, H = z, values held outside "
             f"0-11.15 mm, branches blended over {self.branch_blend_width:g} m at H = 5.25 mm, "
             f"swirl {sense}, radial outward positive, forced-vortex taper inside "

@@ -162,7 +162,9 @@ class DragLaw(ABC):
         pos = flat > 0.0
         if np.any(pos):
             fn = (self._coefficient, self._derivative, self._reduced, self._reduced_derivative)
-            out[pos] = fn[which](flat[pos])
+            # C ~ Re^-p saturates to inf for Re near the smallest doubles: that is its value
+            with np.errstate(over="ignore"):
+                out[pos] = fn[which](flat[pos])
         return out.reshape(r.shape)
 
     def coefficient(self, re: ArrayLike) -> FloatArray:

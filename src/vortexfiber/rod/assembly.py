@@ -39,9 +39,7 @@ def assemble_internal(x, q, h, gam0, kap0, cg, ck, r, ab, with_tangent):
                     gj = base + j
                     ab[DIAG + gi - gj, gj] += ke[i, j]
         else:
-            f = element_forces(
-                x[e], x[e + 1], q[e], q[e + 1], h[e], gam0[e], kap0[e], cg[e], ck[e]
-            )
+            f = element_forces(x[e], x[e + 1], q[e], q[e + 1], h[e], gam0[e], kap0[e], cg[e], ck[e])
         base = NDOF * e
         for i in range(12):
             r[base + i] += f[i]

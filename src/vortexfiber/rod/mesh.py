@@ -77,7 +77,7 @@ def _reference_frames(x: np.ndarray, normal: np.ndarray | None) -> np.ndarray:
         normal = trial
     n0 = np.asarray(normal, dtype=float)
     d2 = n0 - np.dot(n0, t[0]) * t[0]
-    if np.linalg.norm(d2) < 1e-9 * max(np.linalg.norm(n0), 1e-300):
+    if float(np.linalg.norm(d2)) < 1e-9 * max(float(np.linalg.norm(n0)), 1e-300):
         raise InputError("Rod: 'normal' must not be parallel to the rod's first segment")
     d2 /= np.linalg.norm(d2)
     frames = np.empty((len(x), 3, 3))
@@ -222,7 +222,9 @@ class Rod:
         k = np.empty((ne, 3))
         x, q = state.positions, state.quaternions
         for e in range(ne):
-            _, _, g[e], k[e], _, _ = element_strains(x[e], x[e + 1], q[e], q[e + 1], self.lengths[e])
+            _, _, g[e], k[e], _, _ = element_strains(
+                x[e], x[e + 1], q[e], q[e + 1], self.lengths[e]
+            )
         return g, k
 
     def __repr__(self) -> str:

@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vortexfiber.errors import SolverError
 from vortexfiber.rod.assembly import update_state, update_state_geometric
 from vortexfiber.rod.mesh import RodState
-from vortexfiber.errors import SolverError
 from vortexfiber.solvers.linalg import BandLU
 
 LINE_SEARCHES = ("none", "residual", "monotone")

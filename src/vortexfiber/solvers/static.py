@@ -16,7 +16,7 @@ import numpy as np
 from vortexfiber.errors import InputError, SolverError
 from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import RodState
-from vortexfiber.rod.rotations import quat_exp, quat_log, quat_mul, quat_conj
+from vortexfiber.rod.rotations import quat_conj, quat_exp, quat_log, quat_mul
 from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm
 from vortexfiber.solvers.status import IncrementRecord, Status
 
@@ -166,8 +166,10 @@ def solve_static(
     ei = float(np.max(rod.ck[:, 1:]))
     base_force = ei / length**2
     # round-off level of the residual: strains carry ~eps absolute error, times the stiffness
-    floor = 256 * np.finfo(float).eps * max(
-        float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length
+    floor = (
+        256
+        * np.finfo(float).eps
+        * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
     )
     held = np.flatnonzero(model.fixed[:, :3].any(axis=1))
     anchor = int(held[0]) if held.size == 1 and settings.geometric_update else -1

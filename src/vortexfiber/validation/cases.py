@@ -106,11 +106,15 @@ def _rollup() -> list[ValidationRow]:
     for turns in (1, 2):
         tip, _, nodes = rollup_tip(turns, 20)
         name = f"roll-up M={2 * turns}pi EI/L (20 el.)"
-        rows.append(ValidationRow(name, "|tip - clamp|/L", 0.0, float(np.linalg.norm(tip)), 1e-4, False))
+        rows.append(
+            ValidationRow(name, "|tip - clamp|/L", 0.0, float(np.linalg.norm(tip)), 1e-4, False)
+        )
         radius = 1.0 / (2 * math.pi * turns)
         dist = np.linalg.norm(nodes - np.array([0.0, radius, 0.0]), axis=1)
         rows.append(
-            ValidationRow(name, "max |r_node - R|/L", 0.0, float(np.max(np.abs(dist - radius))), 1e-4, False)
+            ValidationRow(
+                name, "max |r_node - R|/L", 0.0, float(np.max(np.abs(dist - radius))), 1e-4, False
+            )
         )
     return rows
 
@@ -119,8 +123,12 @@ def _euler() -> list[ValidationRow]:
     model = cantilever(40).add_force(-1, [-1.0, 0.0, 0.0])
     lam = critical_load_factors(model, 2)
     return [
-        ValidationRow("Euler column, clamped-free (40 el.)", "P_cr L^2/EI", math.pi**2 / 4, lam[0], 5e-3),
-        ValidationRow("Euler column, clamped-free (40 el.)", "P_cr2 L^2/EI", 9 * math.pi**2 / 4, lam[1], 5e-3),
+        ValidationRow(
+            "Euler column, clamped-free (40 el.)", "P_cr L^2/EI", math.pi**2 / 4, lam[0], 5e-3
+        ),
+        ValidationRow(
+            "Euler column, clamped-free (40 el.)", "P_cr2 L^2/EI", 9 * math.pi**2 / 4, lam[1], 5e-3
+        ),
     ]
 
 

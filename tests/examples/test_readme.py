@@ -1,0 +1,25 @@
+"""The README's Python example runs and prints the Mattiasson numbers."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import re
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+
+
+def test_readme_example_runs() -> None:
+    text = README.read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks, "README has no python example"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(blocks[0], "README.md", "exec"), {})
+    printed = out.getvalue()
+    assert "converged" in printed
+    v = float(re.search(r"tip v/L = ([0-9.]+)", printed).group(1))
+    rot = float(re.search(r"tip rotation = ([0-9.]+)", printed).group(1))
+    assert abs(v - 0.81061) < 1e-3 * 0.81061
+    assert abs(rot - 1.43029) < 1e-3 * 1.43029
