@@ -78,14 +78,20 @@ def _rel_err(a, b, scale):
 
 
 def _check_jacobians(w, e, d, rho, mu, model, hw, he, tol=1e-6):
+    """Relative error < tol, against max(|J|, |f| / |x|) per point (Frobenius norms).
+
+    |f| / |x| is the natural size of df/dx; it guards the measure against cancellation inside
+    J (for w along the fibre df/de is proportional to pi g_t - g_n, which can nearly vanish
+    while the finite-difference truncation error scales with f).
+    """
     f, jw, je = drag_per_length_jacobian(w, e, d, rho, mu, model)
     np.testing.assert_array_equal(f, drag_per_length(w, e, d, rho, mu, model))
     fw, fe = _fd_jacobians(w, e, d, rho, mu, model, hw, he)
-    scale_w = 1e-12 * np.linalg.norm(jw, axis=(1, 2)).max()
+    fnorm = np.linalg.norm(f, axis=1)
+    wnorm = np.linalg.norm(w, axis=1)
+    scale_w = np.where(wnorm > 0.0, fnorm / np.where(wnorm > 0.0, wnorm, 1.0), 1e-300)
     assert _rel_err(jw, fw, scale_w).max() < tol
-    # natural scale of df/de is |df/dw| |w| / |e|
-    scale_e = 1e-9 * np.linalg.norm(jw, axis=(1, 2)) * np.linalg.norm(w, axis=1)
-    scale_e = np.maximum(scale_e / np.linalg.norm(e, axis=1), 1e-300)
+    scale_e = np.maximum(fnorm / np.linalg.norm(e, axis=1), 1e-300)
     assert _rel_err(je, fe, scale_e).max() < tol
     return f, jw, je
 

@@ -738,3 +738,13 @@ def test_grid_missing_or_unreadable_file(tmp_path: Path) -> None:
         GridFlow(junk)
     with pytest.raises(ConfigError, match="out_of_bounds"):
         GridFlow(_swirl_dataset(), out_of_bounds="wrap")
+
+
+def test_grid_accepts_any_dim_order(tmp_path: Path) -> None:
+    ds = _swirl_dataset()
+    flipped = ds.transpose("z", "theta", "r")
+    path = write_grid_field(tmp_path / "flipped.nc", flipped)
+    x = cyl_points(np.array([0.3, 1.1, 1.9]) * MM, np.array([0.1, 2.0, -2.5]), np.full(3, 0.4 * MM))
+    np.testing.assert_array_equal(GridFlow(path).velocity(x), GridFlow(ds).velocity(x))
+    # exact in theta (axisymmetric field), 0.5 mm cells in r: within 3 m/s of the analytic field
+    np.testing.assert_allclose(GridFlow(ds).velocity(x), SwirlFlow().velocity(x), atol=3.0)

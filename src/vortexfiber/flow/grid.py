@@ -519,42 +519,46 @@ def _trilinear(
     shape: tuple[int, int, int],
     loc: tuple[_Location, _Location, _Location],
     gradient: bool,
-) -> tuple[FloatArray, FloatArray | None]:
+) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray] | None]:
     """Trilinear interpolation of ``values`` (M, k) and its derivatives along the 3 axes.
+
+    Nested linear interpolation: along axis 2 on the four cell edges, then axis 1, then axis 0;
+    the derivatives come from the same differences.
 
     Returns
     -------
     value, derivs
-        (n, k) and, if ``gradient``, (3, n, k) derivatives with respect to the axis coordinates.
+        (n, k) and, if ``gradient``, three (n, k) derivatives with respect to the axis
+        coordinates (units of values per unit of coordinate).
     """
     (lo0, hi0, t0, d0), (lo1, hi1, t1, d1), (lo2, hi2, t2, d2) = loc
     s12 = shape[1] * shape[2]
     i0 = (lo0 * s12, hi0 * s12)
     i1 = (lo1 * shape[2], hi1 * shape[2])
-    i2 = (lo2, hi2)
-    w0 = (1.0 - t0, t0)
-    w1 = (1.0 - t1, t1)
-    w2 = (1.0 - t2, t2)
-    sign = (-1.0, 1.0)
-    n, k = t0.shape[0], values.shape[1]
-    val = np.zeros((n, k))
-    der = np.zeros((3, n, k)) if gradient else None
+    w0, w1, w2 = t0[:, None], t1[:, None], t2[:, None]
+    edge = []
+    slope2 = []
     for a in (0, 1):
         for b in (0, 1):
             base = i0[a] + i1[b]
-            w01 = w0[a] * w1[b]
-            for c in (0, 1):
-                corner = values[base + i2[c]]
-                val += (w01 * w2[c])[:, None] * corner
-                if der is not None:
-                    der[0] += (sign[a] * w1[b] * w2[c])[:, None] * corner
-                    der[1] += (w0[a] * sign[b] * w2[c])[:, None] * corner
-                    der[2] += (w01 * sign[c])[:, None] * corner
-    if der is not None:
-        der[0] *= d0[:, None]
-        der[1] *= d1[:, None]
-        der[2] *= d2[:, None]
-    return val, der
+            v0 = values[base + lo2]
+            diff = values[base + hi2] - v0
+            edge.append(v0 + w2 * diff)
+            slope2.append(diff)
+    e01 = edge[1] - edge[0]
+    e11 = edge[3] - edge[2]
+    face0 = edge[0] + w1 * e01
+    face1 = edge[2] + w1 * e11
+    jump0 = face1 - face0
+    val = face0 + w0 * jump0
+    if not gradient:
+        return val, None
+    der0 = jump0 * d0[:, None]
+    der1 = (e01 + w0 * (e11 - e01)) * d1[:, None]
+    g0 = slope2[0] + w1 * (slope2[1] - slope2[0])
+    g1 = slope2[2] + w1 * (slope2[3] - slope2[2])
+    der2 = (g0 + w0 * (g1 - g0)) * d2[:, None]
+    return val, (der0, der1, der2)
 
 
 class GridFlow(BaseFlowField):
@@ -684,8 +688,7 @@ class GridFlow(BaseFlowField):
         loc, (r, c, s) = self._locations(x)
         val, der = _trilinear(self._data.velocity, self._shape, loc, gradient)
         if self.coordinate_system == "cartesian":
-            grad = None if der is None else np.ascontiguousarray(der.transpose(1, 2, 0))
-            return val, grad
+            return val, None if der is None else np.stack(der, axis=2)
         u = cylindrical_to_cartesian(c, s, val[:, 0], val[:, 1], val[:, 2])
         if der is None:
             return u, None

@@ -273,7 +273,7 @@ class PaperFlow(BaseFlowField):
         v_t_z = self.swirl_direction * slopes[0]
         u = cylindrical_to_cartesian(c, s, vals[1] * tau, v_t * tau, vals[2])
         grad = None
-        if gradient or self.wall is not None:
+        if gradient:
             grad = axisymmetric_gradient(
                 c,
                 s,
@@ -287,10 +287,8 @@ class PaperFlow(BaseFlowField):
                 uz_z=slopes[2],
             )
         if self.wall is not None:
-            u, grad = blend_tangent_to_wall(
-                x, u, grad if gradient else None, self.wall, self.wall_layer
-            )
-        return u, grad if gradient else None
+            u, grad = blend_tangent_to_wall(x, u, grad, self.wall, self.wall_layer)
+        return u, grad
 
     def describe(self) -> str:
         sense = "counter-clockwise" if self.swirl_direction > 0 else "clockwise"

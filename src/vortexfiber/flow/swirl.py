@@ -342,7 +342,7 @@ class SwirlFlow(BaseFlowField):
 
         u = cylindrical_to_cartesian(c, s, u_r, u_t, u_z)
         grad = None
-        if gradient or self.wall is not None:
+        if gradient:
             grad = axisymmetric_gradient(
                 c,
                 s,
@@ -356,10 +356,8 @@ class SwirlFlow(BaseFlowField):
                 uz_z=uz_z,
             )
         if self.wall is not None:
-            u, grad = blend_tangent_to_wall(
-                x, u, grad if gradient else None, self.wall, self.wall_layer
-            )
-        return u, grad if gradient else None
+            u, grad = blend_tangent_to_wall(x, u, grad, self.wall, self.wall_layer)
+        return u, grad
 
     def describe(self) -> str:
         sense = "counter-clockwise" if self.swirl_direction > 0 else "clockwise"
