@@ -27,8 +27,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import vortexfiber as vf  # noqa: E402
-from vortexfiber.validation.cases import MATTIASSON  # noqa: E402
+import vortexfiber as vf
+from vortexfiber.validation.cases import MATTIASSON
 
 REF_V, REF_U, REF_T = MATTIASSON[10]
 
@@ -66,12 +66,16 @@ def main() -> int:
     ap.add_argument("--no-peer", action="store_true", help="skip PyElastica")
     args = ap.parse_args()
     repeat = 3 if args.quick else 7
-    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}"
+    )
     _ours(10)  # JIT warm-up (cached compilation is loaded here)
 
     print("\n1. Mattiasson P L^2/EI = 10, 50 elements")
     t_ours, e_ours, it = _median(lambda: _ours(50), repeat)
-    print(f"   vortexfiber : {t_ours * 1e3:8.2f} ms, tip error {e_ours:.1e}, {it} Newton iterations")
+    print(
+        f"   vortexfiber : {t_ours * 1e3:8.2f} ms, tip error {e_ours:.1e}, {it} Newton iterations"
+    )
     peer = None
     if not args.no_peer:
         try:

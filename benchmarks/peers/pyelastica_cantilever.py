@@ -43,7 +43,8 @@ vortexfiber Newton solver is honest:
   a_rem = sqrt(2 KE / k_tip) with the (softest, hence conservative) linear tip stiffness
   k_tip = 3 EI / L^3. Converged when max(|e_v|, |e_u|) + a_rem / L <= tol. A run whose discrete
   equilibrium lies outside the tolerance (no half-cell clamp) stops when a_rem / L <= tol / 10
-  ("settled") and reports converged = False with its error.
+  and the tip has moved less than tol / 10 over a quarter period of the first mode ("settled")
+  and reports converged = False with its error.
 * Timing. ``wall_time_s`` covers only the stepping loop, convergence checks included. Imports,
   numba JIT (a 20-step warm-up solve on a small rod with the same modules, run once per process
   before timing), the dt bisection and building/finalizing the simulator are excluded; the
@@ -369,9 +370,12 @@ def solve_pyelastica_cantilever(
     sim_time = 0.0
     steps = 0
     converged = settled = blew_up = False
-    prev_tip = (0.0, 0.0)
     v = u = rotation = a_rem = float("nan")
     n_checks = 0
+    # Settling needs a_rem <= tol/10 with the tip still (drift <= tol/10) for a quarter period of
+    # the first mode: KE alone vanishes at every turning point of an oscillation.
+    settle_window = 0.5 * math.pi / OMEGA_1
+    settle_from: tuple[float, float, float] | None = None
 
     t0 = time.perf_counter()
     while True:
@@ -386,15 +390,21 @@ def solve_pyelastica_cantilever(
             blew_up = True
             break
         err = max(abs(v - ref["v_over_L"]), abs(u - ref["u_over_L"]))
-        drift = max(abs(v - prev_tip[0]), abs(u - prev_tip[1]))
-        prev_tip = (v, u)
-        if err + a_rem <= tol:
+        loaded = sim_time >= ramp_time
+        if loaded and err + a_rem <= tol:
             converged = settled = True
             break
-        if a_rem <= 0.1 * tol and drift <= 0.1 * tol * check_every / max(steps, 1):
-            # Discrete equilibrium reached but outside tol (e.g. no half-cell clamp).
-            settled = True
-            break
+        if loaded and a_rem <= 0.1 * tol:
+            if settle_from is None or max(abs(v - settle_from[1]), abs(u - settle_from[2])) > (
+                0.1 * tol
+            ):
+                settle_from = (float(sim_time), v, u)
+            elif sim_time - settle_from[0] >= settle_window:
+                # Discrete equilibrium reached but outside tol (e.g. no half-cell clamp).
+                settled = True
+                break
+        else:
+            settle_from = None
         elapsed = time.perf_counter() - t0
         if steps >= max_steps or elapsed >= max_wall_s:
             break

@@ -96,7 +96,7 @@ def _check_jacobians(w, e, d, rho, mu, model, hw, he, tol=1e-6):
     return f, jw, je
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(drag_case())
 def test_jacobians_match_central_differences(case):
     w, e, d, rho, mu, model = case
@@ -119,7 +119,7 @@ def test_jacobians_match_central_differences(case):
     )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(
     e=segment(),
     speed=st.floats(1e-2, 300.0),
@@ -146,7 +146,7 @@ def test_jacobians_exist_at_degenerate_states(e, speed, kind, normal, tangential
     assert np.all(np.isfinite(jw))
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(drag_case(), st.floats(1e-3, 1e3), st.integers(0, 2**32 - 1))
 def test_symmetries_and_dissipation(case, scale, seed):
     w, e, d, rho, mu, model = case

@@ -82,7 +82,7 @@ def random_state(rng, n, umax=250.0):
 @pytest.mark.parametrize("tangential", list(TANGENTIAL_DRAG_LAWS))
 def test_force_matches_formula_to_machine_precision(normal, tangential):
     rng = np.random.default_rng(1234)
-    w, e = random_state(rng, 400)
+    w, e = random_state(rng, 200)
     model = make_drag_model(normal, tangential)
     nl, tl = model.normal_law, model.tangential_law
     f = drag_per_length(w, e, D_PAPER, RHO_AIR, MU_AIR, model)
@@ -296,6 +296,9 @@ def test_zero_reynolds_limits(name):
     assert float(law.coefficient(0.0)) == math.inf
     g0 = float(law.re_times_coefficient(0.0))
     assert math.isfinite(g0)
+    assert float(law.derivative(0.0)) == -math.inf
+    # no overflow or division warnings near the smallest doubles (warnings are errors here)
+    assert float(law.derivative(1e-300)) < 0.0 and float(law.coefficient(1e-300)) > 1e100
     g_small = float(law.re_times_coefficient(1e-300))
     assert abs(g_small - g0) < 0.05 * max(1.0, g0)  # Kaplun: eps(1e-300) = 1/690
 

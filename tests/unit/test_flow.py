@@ -247,8 +247,8 @@ def test_swirl_profiles_follow_the_physics_md_formulas() -> None:
         np.testing.assert_allclose(_tangential_on_jet_plane(flow, r), lamb, rtol=1e-12)
         assert flow.vortex_core_radius == pytest.approx(r_c, rel=1e-12)
         assert flow.circulation == pytest.approx(gamma, rel=1e-12)
-    # Vatistas with n = 1 (Scully) and n = 2: peak at r_c, Gamma = 2 pi r_c V 2^(1/n)
-    for n in (1.0, 2.0):
+    # Vatistas with n = 0.5, 1 (Scully), 2: peak at r_c, Gamma = 2 pi r_c V 2^(1/n)
+    for n in (0.5, 1.0, 2.0):
         gamma = 2.0 * math.pi * r_m * v * 2.0 ** (1.0 / n)
         ref = gamma / (2.0 * math.pi * r_m) * (r / r_m) / (1.0 + (r / r_m) ** (2 * n)) ** (1 / n)
         flow = SwirlFlow(profile="vatistas", vatistas_n=n)
@@ -352,8 +352,8 @@ def test_swirl_far_points_are_finite_without_warnings() -> None:
     [
         ({"core_radius": 0.0}, r"core_radius = 0 is out of range; allowed: 1e-06 <= core_radius"),
         ({"profile": "scully"}, r"profile = 'scully'.*'rankine', 'lamb-oseen'"),
-        ({"peak_tangential_velocity": 900.0}, r"peak_tangential_velocity = 900.*\(m/s\)"),
-        ({"vatistas_n": 0.5}, "vatistas_n"),
+        ({"peak_tangential_velocity": 1200.0}, r"peak_tangential_velocity = 1200.*\(m/s\)"),
+        ({"vatistas_n": 0.4}, "vatistas_n"),
         ({"swirl_direction": 0}, r"swirl_direction must be \+1 or -1"),
         ({"swirl_decay_length": float("nan")}, "swirl_decay_length must be finite"),
         ({"axial_deficit": 3.0}, "axial_deficit"),

@@ -158,11 +158,13 @@ class SwirlFlow(BaseFlowField):
         (default).
     peak_tangential_velocity
         ``V``, the largest swirl speed (at r = core_radius on the jet plane), m/s,
-        0 <= V <= 600. Default 150.
+        0 <= V <= 1000. Default 150.
     core_radius
         ``r_m``, radius at which u_theta peaks, m, 1e-6 <= r_m <= 0.05. Default 1.0e-3.
     vatistas_n
-        Vatistas exponent n, 1 <= n <= 100 (only for ``"vatistas"``). Default 2.
+        Vatistas exponent n, 0.5 <= n <= 100 (only for ``"vatistas"``). Default 2. For n < 1
+        the gradient stays finite but is not smooth across the axis (``(r / r_c)^(2 n)`` is
+        not an even power of r there).
     swirl_direction
         +1 (default): counter-clockwise about +z; -1: clockwise.
     axial_velocity
@@ -222,11 +224,11 @@ class SwirlFlow(BaseFlowField):
                 self.peak_tangential_velocity,
                 unit="m/s",
                 lo=0.0,
-                hi=600.0,
+                hi=1000.0,
             ),
         )
         put("core_radius", check_real("core_radius", self.core_radius, unit="m", lo=1e-6, hi=0.05))
-        put("vatistas_n", check_real("vatistas_n", self.vatistas_n, unit="", lo=1.0, hi=100.0))
+        put("vatistas_n", check_real("vatistas_n", self.vatistas_n, unit="", lo=0.5, hi=100.0))
         put("swirl_direction", check_sign("swirl_direction", self.swirl_direction))
         put(
             "axial_velocity",

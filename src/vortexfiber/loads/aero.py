@@ -81,7 +81,12 @@ class AirDrag:
             w = w - (va[:, None, :] + _GAUSS_XI[None, :, None] * (vb - va)[:, None, :])
         ee = np.repeat(e, 2, axis=0)
         f, df_dw, df_de = drag_per_length_jacobian(
-            w.reshape(-1, 3), ee, self.diameter, flow.density, flow.viscosity, self.model  # type: ignore[attr-defined]
+            w.reshape(-1, 3),
+            ee,
+            self.diameter,
+            flow.density,
+            flow.viscosity,
+            self.model,  # type: ignore[attr-defined]
         )
         scale = load_factor if self.scale_with_load else 1.0
         f = f.reshape(ne, 2, 3) * scale
@@ -118,7 +123,14 @@ class AirDrag:
                     jac[:, 6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = blk
         return LoadTerms(force=force, element_jacobian=jac, info=info)
 
-    def velocity_jacobian(self, rod: Rod, state: RodState, velocities: np.ndarray, load_factor: float = 1.0, time: float | None = None) -> np.ndarray:
+    def velocity_jacobian(
+        self,
+        rod: Rod,
+        state: RodState,
+        velocities: np.ndarray,
+        load_factor: float = 1.0,
+        time: float | None = None,
+    ) -> np.ndarray:
         """d F / d v (ne, 12, 12), the aerodynamic damping used by the dynamic integrators."""
         t = self.time if time is None else time
         x = state.positions
@@ -130,8 +142,12 @@ class AirDrag:
         va, vb = velocities[:-1], velocities[1:]
         w = u - (va[:, None, :] + _GAUSS_XI[None, :, None] * (vb - va)[:, None, :])
         _, df_dw, _ = drag_per_length_jacobian(
-            w.reshape(-1, 3), np.repeat(e, 2, axis=0), self.diameter,
-            self.flow.density, self.flow.viscosity, self.model  # type: ignore[attr-defined]
+            w.reshape(-1, 3),
+            np.repeat(e, 2, axis=0),
+            self.diameter,
+            self.flow.density,
+            self.flow.viscosity,
+            self.model,  # type: ignore[attr-defined]
         )
         scale = load_factor if self.scale_with_load else 1.0
         dfw = df_dw.reshape(ne, 2, 3, 3) * scale

@@ -134,7 +134,7 @@ class DragLaw(ABC):
 
     # Limits at Re = 0 of C, dC/dRe, Re C and d(Re C)/dRe.
     _at_zero: tuple[float, float, float, float] = field(
-        default=(math.inf, -math.inf, 0.0, math.inf), repr=False, compare=False
+        default=(math.inf, -math.inf, 0.0, math.inf), init=False, repr=False, compare=False
     )
 
     # -- implementation for Re > 0 (arrays) --------------------------------------------------
@@ -162,8 +162,8 @@ class DragLaw(ABC):
         pos = flat > 0.0
         if np.any(pos):
             fn = (self._coefficient, self._derivative, self._reduced, self._reduced_derivative)
-            # C ~ Re^-p saturates to inf for Re near the smallest doubles: that is its value
-            with np.errstate(over="ignore"):
+            # C ~ Re^-p saturates to +-inf for Re near the smallest doubles: that is its value
+            with np.errstate(over="ignore", divide="ignore"):
                 out[pos] = fn[which](flat[pos])
         return out.reshape(r.shape)
 
@@ -208,10 +208,10 @@ class PowerLaw(DragLaw):
 class SqrtTangentialLaw(PowerLaw):
     """Tangential skin friction ``C_t = 4 / sqrt(Re)`` (default tangential law).
 
-    Validity: Re >= 10 (laminar boundary layer on a long cylinder in axial flow), as stated in
-    PHYSICS.md sec. 5; used as the longitudinal coefficient (labelled "Thom") in the public
-    spectralDNS fibre-suspension code. Below Re = 10 it is an extrapolation: f_t ~ |w_t|^1.5,
-    finite with a Jacobian that tends to 0 as w_t -> 0.
+    Validity: Re >= 10, as stated in PHYSICS.md sec. 5 (upper bound 1e5 a judgement); used as
+    the longitudinal coefficient (labelled "Thom") in the public spectralDNS fibre-suspension
+    code, whose primary source was not checked. Below Re = 10 it is an extrapolation:
+    f_t ~ |w_t|^1.5, finite, with a Jacobian that tends to 0 as w_t -> 0.
     """
 
     name: str = "sqrt"
@@ -280,10 +280,8 @@ class _KaplunLaw(DragLaw):
     re_min: float = 0.0
     re_max: float = 0.1
     source: str = "Kaplun, J. Math. Mech. 6 (1957) 595"
-    # Re C -> 0 (eps -> 0 logarithmically: Stokes' paradox); d(Re C)/dRe -> +inf.
-    _at_zero: tuple[float, float, float, float] = field(
-        default=(math.inf, -math.inf, 0.0, math.inf), repr=False, compare=False
-    )
+    # Limits at Re = 0 are the base defaults: Re C -> 0 (eps -> 0 like 1/ln(1/Re), Stokes'
+    # paradox) and d(Re C)/dRe -> +inf.
 
     @staticmethod
     def _eps(re: FloatArray) -> FloatArray:
