@@ -172,6 +172,7 @@ def _build(
     dt: float,
     damping: float | None,
     ramp_time: float,
+    rotational_inertia_scale: float = 1.0,
 ) -> tuple[_CantileverSimulator, Any, dict[str, float]]:
     p = _model(n_elements, slenderness, half_cell_clamp, shear_modulus_ratio)
     sim = _CantileverSimulator()
@@ -201,6 +202,10 @@ def _build(
             ea.AnalyticalLinearDamper, uniform_damping_constant=damping, time_step=dt
         )
     sim.finalize()
+    if rotational_inertia_scale != 1.0:
+        # In place: after finalize the rod's arrays are views into the memory block.
+        rod.mass_second_moment_of_inertia *= rotational_inertia_scale
+        rod.inv_mass_second_moment_of_inertia /= rotational_inertia_scale
     return sim, rod, p
 
 

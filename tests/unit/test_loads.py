@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests.conftest import dense_tangent, fd_tangent, perturbed
 
 import vortexfiber as vf
-from tests.conftest import dense_tangent, fd_tangent, perturbed
 from vortexfiber.flow.registry import make_flow
 from vortexfiber.geometry import paper_spindle
 from vortexfiber.loads.aero import AirDrag

@@ -44,7 +44,7 @@ def _sinhalf_over(z):
     return np.sin(0.5 * phi) / phi, np.cos(0.5 * phi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_exp(theta):
     """Unit quaternion of the rotation vector ``theta`` (rad), shape (3,) -> (4,)."""
     z = theta[0] * theta[0] + theta[1] * theta[1] + theta[2] * theta[2]
@@ -57,7 +57,7 @@ def quat_exp(theta):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_mul(p, q):
     """Hamilton product ``p * q`` (apply ``q`` first, then ``p``)."""
     out = np.empty(4, dtype=p.dtype)
@@ -68,7 +68,7 @@ def quat_mul(p, q):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_conj(q):
     """Inverse of a unit quaternion (the quaternion conjugate, no complex conjugation)."""
     out = np.empty(4, dtype=q.dtype)
@@ -79,7 +79,7 @@ def quat_conj(q):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _atan_over(t):
     """atan(sqrt(t)) / sqrt(t), analytic in t (t >= 0 on the real axis)."""
     if abs(t.real) < 1e-4:
@@ -88,7 +88,7 @@ def _atan_over(t):
     return np.arctan(r) / r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_log(q):
     """Rotation vector (rad) of a unit quaternion, angle in [0, pi]: (4,) -> (3,)."""
     w = q[0]
@@ -115,7 +115,7 @@ def quat_log(q):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_rotate(q, v):
     """``R(q) v`` for a unit quaternion ``q`` (4,) and a vector ``v`` (3,)."""
     w = q[0]
@@ -131,13 +131,13 @@ def quat_rotate(q, v):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_rotate_inv(q, v):
     """``R(q)^T v``."""
     return quat_rotate(quat_conj(q), v)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_to_matrix(q):
     """Rotation matrix (3, 3) of a unit quaternion; columns are the directors d1, d2, d3."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -154,7 +154,7 @@ def quat_to_matrix(q):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jl_inv_coefficient(z):
     """Coefficient ``a`` of ``J_l^{-1}(psi) = I - Psi/2 + a Psi^2`` and ``da/dz``, z = |psi|^2.
 
