@@ -13,10 +13,12 @@ vortexfiber Newton solver is honest:
 * Clamp. ``OneEndFixedBC`` fixes node 0 and the director of element 0. In the stiff-shear limit
   this imposes x(h/2) = h/2 e_x and theta(h/2) = 0, i.e. the discrete clamp sits at the centre
   of the clamped element, so a rod whose node 0 is *at* the clamp has an effective free length
-  L - h/2 (first-order error, ~2.6 % in v/L at 50 elements). With ``half_cell_clamp=True`` the
-  rod starts half an element behind the clamp point (node 0 at x = -h/2, h = L / (n - 1/2)) so
-  the clamped element's centre is at the clamp and the free length is exactly L; the error is
-  then second order (~1e-4 at 50 elements). PyElastica's own cantilever examples
+  L - h/2: a first-order error, measured at 50 elements as 1.04e-2 in v/L and 0.99e-2 in u/L
+  (1.3 % and 1.8 % relative), which matches the exact elastica of free length L - h/2 (1.02e-2,
+  0.99e-2). With ``half_cell_clamp=True`` the rod starts half an element behind the clamp point
+  (node 0 at x = -h/2, h = L / (n - 1/2)) so the clamped element's centre is at the clamp and the
+  free length is exactly L; the fully relaxed v/L error is then 6.5e-4, 1.5e-4, 3.0e-5 at 25, 50,
+  100 elements (second order). PyElastica's own cantilever examples
   (examples/CantileverDistributedLoad) place node 0 at the clamp, i.e. ``half_cell_clamp=False``.
 * Material. Circular section of diameter d = L / slenderness, so EA L^2/EI = 16 slenderness^2
   (>= 1e6 for slenderness >= 250): inextensible and unshearable in the limit. Shear modulus
@@ -60,6 +62,7 @@ from typing import Any
 
 import elastica as ea
 import numpy as np
+from elastica.version import VERSION as PYELASTICA_VERSION
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -72,9 +75,12 @@ MATTIASSON_ROTATION = 1.43029
 #: First linear cantilever frequency in the scaled units (L = 1, EI = 1, rho A = 1): 1.8751^2.
 OMEGA_1 = 1.875104068711961**2
 
-#: Tuned uniform damping constant gamma (1/s) as a multiple of omega_1 (search in the report
-#: table of :func:`damping_search`; fewest steps to tol = 1e-3 at 50 elements).
-DEFAULT_DAMPING_OVER_OMEGA1 = 2.0
+#: Tuned uniform damping constant gamma (1/s) as a multiple of omega_1. :func:`damping_search`
+#: at L/d = 250, 50 elements, half-cell clamp, constant load, tol = 1e-3 gave steps (x1000)
+#: 1.0: 2115, 1.5: 1460, 2.0: 1057, 2.5: 873, 3.0: 718, 3.25: 742, 3.5: 761, 3.6: 752,
+#: 3.75: 636, 3.9: 720, 4.0: 778, 4.5: 998, 6.0: 1476 (a load ramp of 0.1 s / 0.3 s at 3.75
+#: gave 662 / 717). Flat within ~20 % over 3-4 omega_1; 3.75 was the fewest.
+DEFAULT_DAMPING_OVER_OMEGA1 = 3.75
 DEFAULT_DAMPING = DEFAULT_DAMPING_OVER_OMEGA1 * OMEGA_1
 
 #: PyElastica's shear correction factor (rod/factory_function.py, Kaneko 1975).
@@ -87,9 +93,7 @@ _RHO_A = 1.0
 _WARMED_UP = False
 
 
-class _CantileverSimulator(
-    ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping
-):
+class _CantileverSimulator(ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping):
     pass
 
 
@@ -244,6 +248,7 @@ def find_stable_dt(
     load: float = MATTIASSON_LOAD,
     half_cell_clamp: bool = True,
     shear_modulus_ratio: float = 1.0,
+    rotational_inertia_scale: float = 1.0,
     window: int = 4000,
     rel_tol: float = 1e-3,
 ) -> float:
@@ -259,11 +264,19 @@ def find_stable_dt(
     """
     _warm_up()
     p = _model(n_elements, slenderness, half_cell_clamp, shear_modulus_ratio)
-    estimate = min(p["dt_stretch"], p["dt_shear_rotation"])
+    estimate = min(p["dt_stretch"], p["dt_shear_rotation"] * math.sqrt(rotational_inertia_scale))
 
     def stable(dt: float) -> bool:
         sim, rod, _ = _build(
-            n_elements, slenderness, load, half_cell_clamp, shear_modulus_ratio, dt, None, 0.0
+            n_elements,
+            slenderness,
+            load,
+            half_cell_clamp,
+            shear_modulus_ratio,
+            dt,
+            None,
+            0.0,
+            rotational_inertia_scale,
         )
         stepper = ea.PositionVerlet()
         t = 0.0
@@ -302,6 +315,7 @@ def solve_pyelastica_cantilever(
     dt: float | None = None,
     ramp_time: float = 0.0,
     shear_modulus_ratio: float = 1.0,
+    rotational_inertia_scale: float = 1.0,
     check_every: int = 200,
     record_history: bool = False,
     extra_steps: int = 0,
@@ -337,6 +351,11 @@ def solve_pyelastica_cantilever(
         Linear load ramp duration in seconds; 0 applies the full load at once.
     shear_modulus_ratio : float
         G / E.
+    rotational_inertia_scale : float
+        Multiplies every element's mass second moment of inertia (statics is unchanged; the
+        shear-rotation mode slows down and dt_crit grows ~ sqrt(scale) up to ~0.7 h/c).
+        NOT part of the fair default: PyElastica's API builds physical inertia and none of its
+        examples scale it. 1 (default) keeps PyElastica's inertia.
     check_every : int
         Steps per block between convergence checks.
     record_history : bool
@@ -360,13 +379,28 @@ def solve_pyelastica_cantilever(
     t_search = time.perf_counter()
     dt_crit = None
     if dt is None:
-        dt_crit = find_stable_dt(n_elements, slenderness, load, half_cell_clamp, shear_modulus_ratio)
+        dt_crit = find_stable_dt(
+            n_elements,
+            slenderness,
+            load,
+            half_cell_clamp,
+            shear_modulus_ratio,
+            rotational_inertia_scale,
+        )
         dt = dt_safety * dt_crit
     dt_search_time = time.perf_counter() - t_search
 
     t_setup = time.perf_counter()
     sim, rod, p = _build(
-        n_elements, slenderness, load, half_cell_clamp, shear_modulus_ratio, dt, gamma, ramp_time
+        n_elements,
+        slenderness,
+        load,
+        half_cell_clamp,
+        shear_modulus_ratio,
+        dt,
+        gamma,
+        ramp_time,
+        rotational_inertia_scale,
     )
     stepper = ea.PositionVerlet()
     setup_time = time.perf_counter() - t_setup
@@ -428,6 +462,7 @@ def solve_pyelastica_cantilever(
         "tol": tol,
         "half_cell_clamp": half_cell_clamp,
         "shear_modulus_ratio": shear_modulus_ratio,
+        "rotational_inertia_scale": rotational_inertia_scale,
         "EA_L2_over_EI": p["EA_L2_over_EI"],
         "damping": gamma,
         "damping_over_omega1": gamma / OMEGA_1,
@@ -479,33 +514,49 @@ def projected_steps(capped: dict[str, Any], reference: dict[str, Any]) -> float:
 
 
 def damping_search(
-    factors: tuple[float, ...] = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0),
+    factors: tuple[float, ...] = (
+        1.0,
+        1.5,
+        2.0,
+        2.5,
+        3.0,
+        3.25,
+        3.5,
+        3.6,
+        3.75,
+        3.9,
+        4.0,
+        4.5,
+        6.0,
+    ),
     **kwargs: Any,
 ) -> list[dict[str, Any]]:
     """Steps to convergence for gamma = factor * omega_1 (other arguments as the solver)."""
-    return [
-        solve_pyelastica_cantilever(damping=f * OMEGA_1, **kwargs) for f in factors
-    ]
+    return [solve_pyelastica_cantilever(damping=f * OMEGA_1, **kwargs) for f in factors]
 
 
 def _row(label: str, r: dict[str, Any], projection: float | None = None) -> str:
     steps = f"{r['steps']:,}"
-    if not r["converged"] and projection is not None:
+    if projection is not None:
         steps += f" (proj. {projection:.3g})"
+    status = "yes" if r["converged"] else ("settled" if r["settled"] else "capped")
     return (
-        f"{label:<28s} {steps:>26s} {r['dt']:>10.3e} {r['dt_stretch']:>10.3e} "
-        f"{r['wall_time_s']:>9.2f} {r['us_per_step']:>7.1f} {r['tip_v_over_L']:>9.6f} "
-        f"{r['tip_u_over_L']:>9.6f} {r['tip_rotation']:>8.5f} {r['error_v']:>9.2e} "
-        f"{r['error_u']:>9.2e} {r['a_rem_over_L']:>8.1e} {'yes' if r['converged'] else 'no':>5s}"
+        f"{label:<34s} {steps:>25s} {r['dt']:>10.3e} {r['wall_time_s']:>8.2f} "
+        f"{r['us_per_step']:>6.1f} {r['tip_v_over_L']:>9.6f} {r['tip_u_over_L']:>9.6f} "
+        f"{r['tip_rotation']:>8.5f} {r['error_v']:>9.2e} {r['error_u']:>9.2e} "
+        f"{r['a_rem_over_L']:>8.1e} {status:>7s}"
     )
 
 
-def main() -> None:
+def main(extras: bool = False) -> None:
+    """Print the benchmark table (slenderness 250 and 3600, with and without half-cell clamp).
+
+    With ``extras`` also run the rotational-inertia-scaled variant (not the fair default).
+    """
     ref = elastica_reference(MATTIASSON_LOAD)
     print(
-        "PyElastica "
-        f"{ea.version.VERSION} dynamic relaxation, Mattiasson cantilever P L^2/EI = 10, "
-        "50 elements, G = E"
+        f"PyElastica {PYELASTICA_VERSION} damped dynamic relaxation (PositionVerlet), "
+        "Mattiasson cantilever P L^2/EI = 10, 50 elements, G = E, tol = 1e-3"
     )
     print(
         f"reference (Mattiasson 1981): v/L={MATTIASSON_V_OVER_L} u/L={MATTIASSON_U_OVER_L} "
@@ -513,32 +564,69 @@ def main() -> None:
         f"u/L={ref['u_over_L']:.6f} rot={ref['rotation']:.6f}"
     )
     print(
-        f"damping: AnalyticalLinearDamper uniform_damping_constant = "
-        f"{DEFAULT_DAMPING_OVER_OMEGA1} omega_1 = {DEFAULT_DAMPING:.4f} 1/s; "
-        "dt = 0.95 dt_crit (bisection)"
+        "AnalyticalLinearDamper uniform_damping_constant = "
+        f"{DEFAULT_DAMPING_OVER_OMEGA1} omega_1 = {DEFAULT_DAMPING:.4f} 1/s; constant end load; "
+        "dt = 0.95 dt_crit (bisection); cap 2e6 steps / 120 s"
     )
     header = (
-        f"{'case':<28s} {'steps':>26s} {'dt [s]':>10s} {'h/c [s]':>10s} {'wall [s]':>9s} "
-        f"{'us/st':>7s} {'v/L':>9s} {'u/L':>9s} {'rot':>8s} {'err_v':>9s} {'err_u':>9s} "
-        f"{'a_rem/L':>8s} {'conv':>5s}"
+        f"{'case':<34s} {'steps':>25s} {'dt [s]':>10s} {'wall [s]':>8s} {'us/st':>6s} "
+        f"{'v/L':>9s} {'u/L':>9s} {'rot':>8s} {'err_v':>9s} {'err_u':>9s} {'a_rem/L':>8s} "
+        f"{'status':>7s}"
     )
     print(header)
     print("-" * len(header))
-    converged_250: dict[bool, dict[str, Any]] = {}
-    for slenderness in (250.0, 3600.0):
-        for half in (True, False):
-            r = solve_pyelastica_cantilever(
-                slenderness=slenderness, half_cell_clamp=half, max_steps=2_000_000,
-                max_wall_s=120.0,
+    cases: list[tuple[str, float, bool, float]] = [
+        ("L/d=250 half-cell clamp", 250.0, True, 1.0),
+        ("L/d=250 node at clamp", 250.0, False, 1.0),
+        ("L/d=3600 half-cell clamp", 3600.0, True, 1.0),
+        ("L/d=3600 node at clamp", 3600.0, False, 1.0),
+    ]
+    if extras:
+        for slenderness in (250.0, 3600.0):
+            p = _model(50, slenderness, True, 1.0)
+            scale = (p["dt_stretch"] / p["dt_shear_rotation"]) ** 2
+            cases.append(
+                (f"L/d={slenderness:g} half-cell J x {scale:.3g} (*)", slenderness, True, scale)
             )
-            projection = None
-            if slenderness == 250.0 and r["settled"]:
-                converged_250[half] = r
-            elif not r["settled"] and half in converged_250:
-                projection = projected_steps(r, converged_250[half])
-            label = f"L/d={slenderness:g} {'half-cell' if half else 'node-at-clamp'}"
-            print(_row(label, r, projection), flush=True)
+    done: dict[tuple[bool, float], dict[str, Any]] = {}
+    notes: list[str] = []
+    for label, slenderness, half, scale in cases:
+        r = solve_pyelastica_cantilever(
+            slenderness=slenderness,
+            half_cell_clamp=half,
+            max_steps=2_000_000,
+            max_wall_s=120.0,
+            rotational_inertia_scale=scale,
+            record_history=True,
+        )
+        projection = None
+        base = done.get((half, 1.0))
+        if r["settled"] and slenderness == 250.0:
+            done[(half, scale)] = r
+        elif not r["settled"] and base is not None:
+            projection = projected_steps(r, base)
+            # The capped run's tip trajectory must follow the converged run's (same physical
+            # time scale), which is what the projection assumes.
+            t_c, v_c, _ = r["history"]
+            t_b, v_b, _ = base["history"]
+            dv = np.max(np.abs(v_c - np.interp(t_c, t_b, v_b)))
+            hours = projection * r["us_per_step"] / 3.6e9
+            notes.append(
+                f"{label}: projected {projection:.3g} steps, ~{hours:.2g}"
+                f" h at {r['us_per_step']:.0f} us/step; capped at t = {r['sim_time_s']:.3g} s of"
+                f" {base['sim_time_s']:.3g} s; max |v - v(L/d=250)| on the way = {dv:.1e}"
+            )
+        print(_row(label, r, projection), flush=True)
+    for note in notes:
+        print(note)
+    if extras:
+        print(
+            "(*) rotational inertia scaled so the shear-rotation limit meets the stretching one;"
+            " not PyElastica's physical inertia, not the fair default."
+        )
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(extras="--extras" in sys.argv[1:])

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vortexfiber.errors import InputError
+from vortexfiber.flow.base import FlowField
 from vortexfiber.loads.base import LoadTerms
 from vortexfiber.loads.drag import DEFAULT_DRAG_MODEL, DragModel, drag_per_length_jacobian
 from vortexfiber.rod.mesh import Rod, RodState
@@ -41,7 +42,7 @@ class AirDrag:
     scale_with_load : multiply the force by the load factor (stepwise loading of the air).
     """
 
-    flow: object
+    flow: FlowField
     diameter: float
     model: DragModel = DEFAULT_DRAG_MODEL
     time: float = 0.0
@@ -74,7 +75,7 @@ class AirDrag:
         le = np.linalg.norm(e, axis=1)
         pts = self.quadrature_points(x).reshape(-1, 3)
         flow = self.flow
-        u, grad = flow.velocity_and_gradient(pts, t)  # type: ignore[attr-defined]
+        u, grad = flow.velocity_and_gradient(pts, t)
         w = u.reshape(ne, 2, 3)
         if velocities is not None:
             va, vb = velocities[:-1], velocities[1:]
@@ -86,7 +87,7 @@ class AirDrag:
             self.diameter,
             flow.density,
             flow.viscosity,
-            self.model,  # type: ignore[attr-defined]
+            self.model,
         )
         scale = load_factor if self.scale_with_load else 1.0
         f = f.reshape(ne, 2, 3) * scale
@@ -138,7 +139,7 @@ class AirDrag:
         e = x[1:] - x[:-1]
         le = np.linalg.norm(e, axis=1)
         pts = self.quadrature_points(x).reshape(-1, 3)
-        u = self.flow.velocity(pts, t).reshape(ne, 2, 3)  # type: ignore[attr-defined]
+        u = self.flow.velocity(pts, t).reshape(ne, 2, 3)
         va, vb = velocities[:-1], velocities[1:]
         w = u - (va[:, None, :] + _GAUSS_XI[None, :, None] * (vb - va)[:, None, :])
         _, df_dw, _ = drag_per_length_jacobian(
@@ -147,7 +148,7 @@ class AirDrag:
             self.diameter,
             self.flow.density,
             self.flow.viscosity,
-            self.model,  # type: ignore[attr-defined]
+            self.model,
         )
         scale = load_factor if self.scale_with_load else 1.0
         dfw = df_dw.reshape(ne, 2, 3, 3) * scale

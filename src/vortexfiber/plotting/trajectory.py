@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -80,8 +80,11 @@ def _check_inputs(
     return pos, prof
 
 
-def _segments(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """(n-1, 2, d) line segments between consecutive points (n, d)."""
+def _segments(points: npt.NDArray[np.float64]) -> Any:
+    """(n-1, 2, d) line segments between consecutive points (n, d).
+
+    Typed ``Any``: matplotlib's stubs ask collections for sequences, which an array is.
+    """
     return np.stack([points[:-1], points[1:]], axis=1)
 
 
@@ -97,11 +100,13 @@ def plot_trajectory(
 ) -> Figure:
     """Draw a fibre configuration on the spindle.
 
-    Four panels, all in mm: a 3D view with the spindle as a translucent surface of revolution;
-    a side view (z across, x up, seen from +y) with the spindle silhouette, the part of the
-    fibre behind the spindle drawn faded; the meridian view r(z) with the spindle section; and
-    an end view (x across, y up, seen from downstream, +z, so positive azimuth turns
-    counter-clockwise) with the spindle outline at a few z. The fibre is coloured by arc
+    Four panels, all in mm: a 3D view (spindle axis across, x up) with the spindle as a
+    translucent surface of revolution, cut to the spindle region when the fibre reaches far
+    upstream; a side view to true scale (z across, x up, seen from +y) with the spindle
+    silhouette; the meridian view r(z) with the spindle section; and an end view to true
+    scale (x across, y up, seen from downstream, +z, so positive azimuth turns
+    counter-clockwise) with the spindle outline at the tip and a few z. In the 3D and side
+    views the parts of the fibre hidden by the spindle are drawn faded. The fibre is coloured by arc
     length from node 0 (or by H = z) with one shared colour bar; node 0 (head) is a circle,
     the last node (tail) a square.
 
@@ -127,7 +132,9 @@ def plot_trajectory(
     Returns
     -------
     matplotlib.figure.Figure
-        With five axes: 3D, side, meridian, end view and the colour bar.
+        With six axes, in this order: 3D view, side view, meridian view, end view, colour bar,
+        and a frameless panel with the key (head, tail, spindle) and the summary text
+        (nodes, length, H range, net turns about +z, then ``extra_text``).
 
     Raises
     ------
@@ -140,6 +147,7 @@ def plot_trajectory(
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle, Patch
+    from matplotlib.ticker import MaxNLocator
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     if color_by not in COLOR_BY:
@@ -155,7 +163,8 @@ def plot_trajectory(
         cval, clabel = z, "H = z (mm)"
     cseg = 0.5 * (cval[:-1] + cval[1:])
     cmap = "viridis"
-    norm = Normalize(float(cval.min()), float(cval.max()) if np.ptp(cval) > 0 else 1.0)
+    c0, c1 = float(cval.min()), float(cval.max())
+    norm = Normalize(c0, c1) if c1 > c0 else Normalize(c0 - 0.5, c0 + 0.5)
 
     # z window: the fibre plus a margin; the spindle is cut off beyond it.
     zspan = max(float(np.ptp(z)), 1.0)
@@ -174,35 +183,52 @@ def plot_trajectory(
             zs, rs = zs[keep], rs[keep]
             if zs.size < 2:
                 zs = rs = None
-    r_top = max(float(r.max()), float(rs.max()) if rs is not None else 0.0)
+    # Radial extent of the panels; never zero (a fibre on the axis with no spindle).
+    r_top = max(float(r.max()), float(rs.max()) if rs is not None else 0.0, 0.02 * zspan)
 
     fig = Figure(figsize=(13.0, 9.2), layout="constrained")
-    gs = fig.add_gridspec(
-        3, 3, width_ratios=[1.0, 1.0, 0.9], height_ratios=[1.35, 1.0, 1.0]
-    )
+    gs = fig.add_gridspec(3, 3, width_ratios=[1.0, 1.0, 0.9], height_ratios=[1.35, 1.0, 1.0])
     ax3 = fig.add_subplot(gs[0, 0:2], projection="3d")
     ax_side = fig.add_subplot(gs[1, 0:2])
     ax_mer = fig.add_subplot(gs[2, 0:2], sharex=ax_side)
     ax_end = fig.add_subplot(gs[0, 2])
-    side_grid = gs[1:, 2].subgridspec(2, 1, height_ratios=[0.12, 1.0])
+    side_grid = gs[1:, 2].subgridspec(2, 1, height_ratios=[0.07, 1.0])
     cax = fig.add_subplot(side_grid[0])
     info_ax = side_grid[1]
 
-    head_kw = {"marker": "o", "s": 46, "color": "white", "edgecolor": "black", "zorder": 6}
-    tail_kw = {"marker": "s", "s": 42, "color": "black", "edgecolor": "black", "zorder": 6}
-    line_kw = {"cmap": cmap, "norm": norm, "linewidths": 2.2, "capstyle": "round"}
+    head_kw: dict[str, Any] = {
+        "marker": "o",
+        "s": 46,
+        "color": "white",
+        "edgecolor": "black",
+        "zorder": 6,
+    }
+    tail_kw: dict[str, Any] = {
+        "marker": "s",
+        "s": 42,
+        "color": "black",
+        "edgecolor": "black",
+        "zorder": 6,
+    }
+    line_kw: dict[str, Any] = {"cmap": cmap, "norm": norm, "linewidths": 2.2, "capstyle": "round"}
 
     # ---------------------------------------------------------------- 3D view
-    elev, azim = 22.0, -58.0
+    # Spindle axis across the view, x up; seen from +y, a little upstream and above.
+    elev, azim = 24.0, -28.0
     ax3.view_init(elev=elev, azim=azim, vertical_axis="x")
     ax3.computed_zorder = False
     # Unit vector towards the eye in data axes: mplot3d rolls (x, y, z) so that x is vertical.
     e = np.radians([elev, azim])
-    eye_std = np.array([np.cos(e[0]) * np.cos(e[1]), np.cos(e[0]) * np.sin(e[1]), np.sin(e[0])])
-    eye = np.roll(eye_std, -2)
-    near = (x * eye[0] + y * eye[1]) >= 0.0  # fibre nodes on the viewer's side of the axis
-    near_seg = near[:-1] & near[1:]
-    seg3 = _segments(p)
+    eye = np.roll([np.cos(e[0]) * np.cos(e[1]), np.cos(e[0]) * np.sin(e[1]), np.sin(e[0])], -2)
+    # The 3D view concentrates on the spindle: a long free part upstream is cut off (it is
+    # whole in the side and meridian views).
+    z3_lo = z_lo
+    if zs is not None:
+        z3_lo = max(z_lo, float(zs[0]) - max(1.0, 0.8 * (z_hi - float(zs[0]))))
+    seg3, keep3 = _clip_segments_z(_segments(p), z3_lo)
+    hidden3 = _hidden(p, eye, zs, rs)
+    hid3 = (hidden3[:-1] & hidden3[1:])[keep3]
+    c3 = cseg[keep3]
     if zs is not None and rs is not None:
         th = np.linspace(0.0, 2.0 * np.pi, 73)
         zz, tt = np.meshgrid(zs, th, indexing="ij")
@@ -218,47 +244,72 @@ def plot_trajectory(
         for tk in np.linspace(0.0, 2.0 * np.pi, 9)[:-1]:
             ax3.plot(rs * np.cos(tk), rs * np.sin(tk), zs, color=_SPINDLE_EDGE, lw=0.4,
                      alpha=0.45, zorder=2)  # fmt: skip
-    far3 = Line3DCollection(seg3[~near_seg], alpha=0.45, zorder=1, **line_kw)
-    far3.set_array(cseg[~near_seg])
-    near3 = Line3DCollection(seg3[near_seg], zorder=4, **line_kw)
-    near3.set_array(cseg[near_seg])
-    ax3.add_collection3d(far3)
-    ax3.add_collection3d(near3)
-    ax3.scatter([x[0]], [y[0]], [z[0]], depthshade=False, **head_kw)
-    ax3.scatter([x[-1]], [y[-1]], [z[-1]], depthshade=False, **tail_kw)
+    far3 = Line3DCollection(seg3[hid3], alpha=0.3, zorder=3, **line_kw)
+    far3.set_array(c3[hid3])
+    near3 = Line3DCollection(seg3[~hid3], zorder=4, **line_kw)
+    near3.set_array(c3[~hid3])
+    for col, mask in ((far3, hid3), (near3, ~hid3)):
+        if np.any(mask):  # mplot3d cannot add an empty collection
+            ax3.add_collection3d(col)
+    for k, kw in ((0, head_kw), (-1, tail_kw)):
+        if z[k] >= z3_lo:
+            ax3.scatter([x[k]], [y[k]], [z[k]], depthshade=False, **kw)
     half = 1.08 * r_top
     ax3.set_xlim(-half, half)
     ax3.set_ylim(-half, half)
-    ax3.set_zlim(z_lo, z_hi)
-    ax3.set_box_aspect((2 * half, 2 * half, z_hi - z_lo), zoom=1.0)
-    ax3.set_xlabel("x (mm)", labelpad=2)
-    ax3.set_ylabel("y (mm)", labelpad=2)
-    ax3.set_zlabel("z = H (mm)", labelpad=8)
-    ax3.set_title("3D view", loc="left", fontsize=10)
-    ax3.tick_params(labelsize=7, pad=1)
+    ax3.set_zlim(z3_lo, z_hi)
+    # True scale, unless the fibre is so long that the 3D box would be a thin rod.
+    z_box = min(z_hi - z3_lo, 5.0 * 2 * half)
+    # Enlarge the box into the axes' margins, less for long boxes, whose ends would otherwise
+    # be clipped at the axes' edges.
+    zoom = float(np.interp(z_box / (2 * half), [3.0, 5.0], [1.3, 1.0]))
+    ax3.set_box_aspect((2 * half, 2 * half, z_box), zoom=zoom)
+    for axis in (ax3.xaxis, ax3.yaxis):
+        axis.set_major_locator(MaxNLocator(nbins=4))
+    ax3.set_xlabel("x (mm)", labelpad=0)
+    ax3.set_ylabel("y (mm)", labelpad=0)
+    ax3.set_zlabel("z = H (mm)", labelpad=4)
+    notes = []
+    if zs is not None:
+        notes.append("faded: behind the spindle")
+    if z3_lo > z_lo:
+        notes.append(f"z \u2265 {z3_lo:.3g} mm")
+    if z_box < z_hi - z3_lo:
+        notes.append("z not to scale")
+    ax3.set_title("3D view" + (f" ({', '.join(notes)})" if notes else ""), loc="left",
+                  fontsize=10)  # fmt: skip
+    ax3.tick_params(labelsize=7, pad=0)
 
     # ---------------------------------------------------------------- side view (x-z)
-    front = y >= 0.0  # seen from +y: z to the right and x up put +y towards the viewer
-    front_seg = front[:-1] & front[1:]
-    xz = np.column_stack([z, x])
-    seg_xz = _segments(xz)
+    # Seen from +y: z to the right and x up put +y towards the viewer.
+    hidden_side = _hidden(p, np.array([0.0, 1.0, 0.0]), zs, rs)
+    hid_side = hidden_side[:-1] & hidden_side[1:]
+    seg_xz = _segments(np.column_stack([z, x]))
     if zs is not None and rs is not None:
         ax_side.fill_between(zs, -rs, rs, color=_SPINDLE_FACE, alpha=0.35, lw=0, zorder=2)
         ax_side.plot(zs, rs, color=_SPINDLE_EDGE, lw=0.8, zorder=2)
         ax_side.plot(zs, -rs, color=_SPINDLE_EDGE, lw=0.8, zorder=2)
     ax_side.axhline(0.0, color="0.5", lw=0.6, ls=(0, (6, 3, 1, 3)), zorder=0)
-    back = LineCollection(seg_xz[~front_seg], alpha=0.4, zorder=1, **line_kw)
-    back.set_array(cseg[~front_seg])
-    fore = LineCollection(seg_xz[front_seg], zorder=4, **line_kw)
-    fore.set_array(cseg[front_seg])
+    back = LineCollection(seg_xz[hid_side], alpha=0.4, zorder=1, **line_kw)
+    back.set_array(cseg[hid_side])
+    fore = LineCollection(seg_xz[~hid_side], zorder=4, **line_kw)
+    fore.set_array(cseg[~hid_side])
     ax_side.add_collection(back)
     ax_side.add_collection(fore)
     ax_side.scatter([z[0]], [x[0]], **head_kw)
     ax_side.scatter([z[-1]], [x[-1]], **tail_kw)
-    ax_side.set_ylim(-1.12 * r_top, 1.12 * r_top)
+    # True scale (the wrap angles read right): the x range (vertical) is left free for
+    # matplotlib to widen until it fits the panel; fixed limits would be overridden.
+    ax_side.update_datalim([(z_lo, -1.12 * r_top), (z_hi, 1.12 * r_top)])
+    ax_side.set_ymargin(0.0)
+    ax_side.autoscale(enable=True, axis="y", tight=True)
+    ax_side.set_aspect("equal", adjustable="datalim")
     ax_side.set_ylabel("x (mm)")
     ax_side.set_title(
-        "side view from +y (faded: fibre behind the spindle)", loc="left", fontsize=10
+        "side view from +y, true scale"
+        + (" (faded: fibre behind the spindle)" if zs is not None else ""),
+        loc="left",
+        fontsize=10,
     )
     ax_side.tick_params(labelbottom=False)
 
@@ -282,19 +333,34 @@ def plot_trajectory(
     ax_mer.set_title("meridian view: distance from the axis", loc="left", fontsize=10)
 
     # ---------------------------------------------------------------- end view (x-y)
+    lim = 1.1 * r_top
     if zs is not None and rs is not None:
-        k_max = int(np.argmax(rs))
-        ax_end.add_patch(Circle((0.0, 0.0), float(rs[k_max]), color=_SPINDLE_FACE,
-                                alpha=0.25, lw=0, zorder=1))  # fmt: skip
-        levels = np.unique(np.round(np.linspace(zs[0], zs[-1], 4), 6))
-        for zk in levels:
+        # Outlines at the tip and at round z up to the downstream end of the fibre; the disk
+        # is the spindle silhouette up to there.
+        z_end = min(float(zs[-1]), max(float(z.max()), float(zs[0])))
+        levels = [float(zs[0])]
+        ticks = MaxNLocator(nbins=3, steps=[1, 2, 2.5, 5, 10]).tick_values(zs[0], z_end)
+        levels += [float(v) for v in ticks if zs[0] + 0.05 * (z_end - zs[0]) < v <= z_end]
+        if z_end > levels[-1] + 0.05 * (z_end - zs[0]):
+            levels.append(z_end)
+        levels = levels[::-1]  # outermost first, so that its label wins when two crowd
+        sel = zs <= max(levels)
+        ax_end.add_patch(Circle((0.0, 0.0), float(rs[sel].max()), color=_SPINDLE_FACE,
+                                alpha=0.3, lw=0, zorder=1))  # fmt: skip
+        last_label = -np.inf
+        for i, zk in enumerate(levels):
             rk = float(np.interp(zk, zs, rs))
             ax_end.add_patch(Circle((0.0, 0.0), rk, fill=False, color=_SPINDLE_EDGE,
                                     lw=0.7, ls="--", zorder=2))  # fmt: skip
-            ang = np.radians(58.0)
+            if abs(rk - last_label) < 0.075 * lim:
+                continue  # too close to the previous circle for a readable label
+            last_label = rk
+            text = "tip" if i == len(levels) - 1 else f"z = {zk:.3g} mm"
+            # Labels stacked below the axis, one per circle, on the circle line.
             ax_end.annotate(
-                f"z = {zk:.3g}", (rk * np.cos(ang), rk * np.sin(ang)), fontsize=7,
-                color="0.25", xytext=(2, 2), textcoords="offset points", zorder=3,
+                text, (0.0, -rk), fontsize=7, color="0.15", ha="center", va="center",
+                zorder=5,
+                bbox={"boxstyle": "round,pad=0.12", "fc": "white", "ec": "none", "alpha": 0.8},
             )  # fmt: skip
         if closed:
             r_bore = float(np.min(prof[:, 1])) if prof is not None else 0.0
@@ -306,7 +372,6 @@ def plot_trajectory(
     ax_end.scatter([x[0]], [y[0]], **head_kw)
     ax_end.scatter([x[-1]], [y[-1]], **tail_kw)
     ax_end.plot([0.0], [0.0], marker="+", color="0.3", ms=8, zorder=3)
-    lim = 1.1 * r_top
     ax_end.set_xlim(-lim, lim)
     ax_end.set_ylim(-lim, lim)
     ax_end.set_aspect("equal", adjustable="box")
@@ -327,6 +392,10 @@ def plot_trajectory(
     ]  # fmt: skip
     if prof is not None:
         handles.append(Patch(color=_SPINDLE_FACE, alpha=0.45, label="spindle"))
+        handles.append(Line2D([], [], color=_SPINDLE_EDGE, lw=0.7, ls="--",
+                              label="spindle outline at z (end view)"))  # fmt: skip
+        if closed:
+            handles.append(Line2D([], [], color=_SPINDLE_EDGE, lw=0.7, label="bore (end view)"))
     info = fig.add_subplot(info_ax)
     info.axis("off")
     info.legend(handles=handles, loc="upper left", frameon=False, fontsize=9)
@@ -349,6 +418,50 @@ def plot_trajectory(
         with atomic_output(final) as tmp:
             fig.savefig(tmp, format="png", dpi=dpi)
     return fig
+
+
+def _clip_segments_z(
+    seg: npt.NDArray[np.float64], z_min: float
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """Segments (m, 2, 3) cut to z >= z_min; returns the kept ones and the mask of kept ones."""
+    za, zb = seg[:, 0, 2], seg[:, 1, 2]
+    keep = (za >= z_min) | (zb >= z_min)
+    out = seg.copy()
+    for end, other in ((0, 1), (1, 0)):
+        cut = keep & (out[:, end, 2] < z_min)
+        if np.any(cut):
+            a, b = out[cut, end], out[cut, other]
+            f = (z_min - a[:, 2]) / (b[:, 2] - a[:, 2])
+            out[cut, end] = a + f[:, None] * (b - a)
+    return out[keep], keep
+
+
+def _hidden(
+    p: npt.NDArray[np.float64],
+    eye: npt.NDArray[np.float64],
+    zs: npt.NDArray[np.float64] | None,
+    rs: npt.NDArray[np.float64] | None,
+) -> npt.NDArray[np.bool_]:
+    """Nodes whose line of sight towards ``eye`` (unit vector) passes through the spindle.
+
+    The spindle is taken as the cylinder of the local radius r(z) of the node (the ray's drift
+    in z over a few radii is neglected); nodes inside that radius (in the bore) are hidden,
+    nodes outside the spindle's z range never.
+    """
+    n = p.shape[0]
+    if zs is None or rs is None:
+        return np.zeros(n, dtype=bool)
+    radius = np.interp(p[:, 2], zs, rs, left=np.nan, right=np.nan)
+    ex, ey = float(eye[0]), float(eye[1])
+    a = ex * ex + ey * ey
+    if a < 1e-12:  # looking along the axis: nothing is hidden behind the side of the spindle
+        return np.zeros(n, dtype=bool)
+    b = 2.0 * (p[:, 0] * ex + p[:, 1] * ey)
+    c = p[:, 0] ** 2 + p[:, 1] ** 2 - radius**2
+    with np.errstate(invalid="ignore"):
+        inside = c < 0.0  # within the solid's outer radius: in the wall or the bore
+        behind = (b < 0.0) & (b * b - 4.0 * a * c >= 0.0)
+        return np.asarray(np.isfinite(radius) & (inside | behind))
 
 
 def _turns(x: npt.NDArray[np.float64], y: npt.NDArray[np.float64]) -> float:

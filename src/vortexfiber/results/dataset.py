@@ -257,6 +257,7 @@ def build_dataset(
             "load_factor": _var(("step",), step_values, "1", "load factor"),
         }
     else:
+        assert times is not None  # checked above: exactly one of the two is given
         step_dim = "time"
         step_values = _array("times", times, (s,))
         step_coords = {

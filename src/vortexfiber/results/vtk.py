@@ -78,8 +78,7 @@ def _vtp_text(
     n = points.shape[0]
     lines = [
         '<?xml version="1.0"?>',
-        '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" '
-        'header_type="UInt64">',
+        '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">',
         "  <PolyData>",
         "    <FieldData>",
         '      <DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" '
