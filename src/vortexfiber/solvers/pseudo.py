@@ -1,0 +1,228 @@
+"""Pseudo-transient (viscously regularised) continuation to a static equilibrium.
+
+The static path of a free-end fibre from straight to wrapped is not monotone: the tail buckles
+under the air load, flips over the spindle tip and slides onto the cone, with contact switching
+on along the way (PHYSICS.md sec. 7). Plain load stepping meets limit points there. This solver
+applies the full load and marches in pseudo-time: each step solves
+
+    r(q_k) + c l_i (x_k - x_{k-1}) = 0
+
+(a viscous drag of ``c`` N/m^2 per unit length on every node's translation, with the node's
+micro-segment length ``l_i``) by Newton, so the fibre moves a bounded distance per step along
+a physically plausible, over-damped path. The regularisation ``c`` shrinks as the true residual
+falls (switched evolution relaxation, Mulder & van Leer 1985); when it is small the
+unregularised problem is solved by Newton from there, and the final state is accepted only if
+its residual *without* the regularisation meets the tolerance: a true static equilibrium.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vortexfiber.errors import InputError, SolverError
+from vortexfiber.loads.base import LoadTerms
+from vortexfiber.problem import Model
+from vortexfiber.rod.mesh import RodState
+from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm
+from vortexfiber.solvers.static import StaticSolution
+from vortexfiber.solvers.status import IncrementRecord, Status
+
+__all__ = ["PseudoTransientSettings", "solve_pseudo_transient"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class PseudoTransientSettings:
+    """Settings of the pseudo-transient continuation.
+
+    initial_damping : c_0 in N/m^2 (None: from the load, so that the first step moves the
+        fibre about ``initial_motion`` times its length).
+    initial_motion : fraction of the fibre length moved by the first pseudo step.
+    max_steps : pseudo-time steps allowed.
+    switch_residual : once the true relative residual is below this (or c has fallen below
+        ``final_damping * c_0``) the unregularised Newton solve is attempted from the current
+        state; its convergence ends the march.
+    final_damping : see ``switch_residual``.
+    growth_limit : c changes by at most this factor per step.
+    max_motion : largest node motion per step as a fraction of the fibre length; larger
+        motions make the next step shorter.
+    newton : Newton settings of each step.
+    """
+
+    initial_damping: float | None = None
+    initial_motion: float = 0.01
+    max_steps: int = 400
+    final_damping: float = 1e-4
+    switch_residual: float = 1e-3
+    growth_limit: float = 2.0
+    max_motion: float = 0.05
+    store_every: int = 1
+    newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(max_iterations=15))
+
+    def __post_init__(self) -> None:
+        if self.max_steps < 1 or not 0 < self.initial_motion < 1:
+            raise InputError("pseudo-transient: need max_steps >= 1 and 0 < initial_motion < 1")
+
+
+class _Damper:
+    """The regularising drag ``-c l (x - x_prev)`` as a load with its node Jacobian."""
+
+    name = "pseudo-transient damping"
+
+    def __init__(self, seg: np.ndarray) -> None:
+        self.seg = seg
+        self.c = 0.0
+        self.prev = np.zeros((len(seg), 3))
+
+    def terms(self, state: RodState) -> LoadTerms:
+        n = len(self.seg)
+        force = np.zeros((n, 6))
+        force[:, :3] = -(self.c * self.seg)[:, None] * (state.positions - self.prev)
+        jac = np.zeros((n, 6, 6))
+        jac[:, 0, 0] = jac[:, 1, 1] = jac[:, 2, 2] = -self.c * self.seg
+        return LoadTerms(force=force, node_jacobian=jac)
+
+
+def solve_pseudo_transient(
+    model: Model,
+    *,
+    settings: PseudoTransientSettings | None = None,
+    initial: RodState | None = None,
+    progress: bool = False,
+    raise_on_failure: bool = True,
+) -> StaticSolution:
+    """Static equilibrium of ``model`` at load factor 1 by pseudo-transient continuation."""
+    settings = settings or PseudoTransientSettings()
+    model.check()
+    rod = model.rod
+    length = rod.length
+    ei = float(np.max(rod.ck[:, 1:]))
+    base_force = ei / length**2
+    floor = (
+        256
+        * np.finfo(float).eps
+        * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
+    )
+    damper = _Damper(rod.segment_lengths())
+    state = model.impose(initial.copy() if initial is not None else rod.reference_state(), 1.0)
+
+    def true_residual(s: RodState) -> tuple[float, float]:
+        r, _, terms = model.residual(s, 1.0, False)
+        fext = model.dead.reshape(-1).copy()
+        for t in terms:
+            fext += t.force.reshape(-1)
+        return scaled_norm(r, length), scaled_norm(fext, length)
+
+    res, fext = true_residual(state)
+    ref = max(fext, base_force)
+    if settings.initial_damping is not None:
+        c0 = settings.initial_damping
+    else:
+        # first step moves about initial_motion * L: c l dx ~ load per length
+        c0 = (fext / max(float(np.mean(damper.seg)), 1e-300)) / (settings.initial_motion * length)
+    c = c0
+    t0 = time.perf_counter()
+    xs, qs, taus = [state.positions.copy()], [state.quaternions.copy()], [0.0]
+    history: list[IncrementRecord] = []
+    tau = 0.0
+    status, message = Status.FAILED, ""
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=settings.max_steps, desc="pseudo-time steps", unit="step")
+    last_res = res
+    try:
+        for k in range(settings.max_steps):
+            damper.c = c
+            damper.prev = state.positions.copy()
+
+            def residual(s: RodState, tangent: bool):
+                r, ab, _ = model.residual(s, 1.0, tangent, extra=(damper.terms(s),))
+                return r, ab, ref
+
+            result = newton(residual, state, length, settings.newton, floor, base_force)
+            rec = IncrementRecord(
+                load_factor=1.0,
+                step=1.0 / c if c > 0 else np.inf,
+                iterations=result.iterations,
+                residuals=result.residuals,
+                converged=result.converged,
+                line_search_cuts=result.line_search_cuts,
+            )
+            history.append(rec)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(residual=f"{last_res / ref:.1e}", damping=f"{c / c0:.1e}")
+            if not result.converged:
+                c *= 4.0
+                continue
+            state = result.state
+            tau += 1.0 / c
+            res, _ = true_residual(state)
+            if k % settings.store_every == 0:
+                xs.append(state.positions.copy())
+                qs.append(state.quaternions.copy())
+                taus.append(tau)
+            if res / ref <= settings.switch_residual or c <= settings.final_damping * c0:
+                # close to equilibrium: the unregularised Newton solve decides
+                plain = newton(
+                    lambda s_, tangent: (*model.residual(s_, 1.0, tangent)[:2], ref),
+                    state,
+                    length,
+                    settings.newton,
+                    floor,
+                    base_force,
+                )
+                if plain.converged:
+                    state = plain.state
+                    xs.append(state.positions.copy())
+                    qs.append(state.quaternions.copy())
+                    taus.append(tau)
+                    status, message = (
+                        Status.CONVERGED,
+                        (
+                            f"static equilibrium by pseudo-transient continuation in {k + 1} "
+                            f"steps and a final Newton solve ({plain.iterations} iterations)"
+                        ),
+                    )
+                    break
+            # SER: the pseudo step grows as the true residual falls; easy Newton solves and small
+            # motions let it grow further, large motions shrink it
+            motion = float(np.max(np.abs(state.positions - damper.prev))) / length
+            ratio = res / max(last_res, 1e-300)
+            if result.iterations <= 4:
+                ratio *= 0.5
+            if motion > settings.max_motion:
+                ratio = max(ratio, motion / settings.max_motion)
+            c *= float(np.clip(ratio, 1.0 / settings.growth_limit, settings.growth_limit))
+            last_res = res
+        else:
+            message = (
+                f"pseudo-transient continuation did not reach a static equilibrium in "
+                f"{settings.max_steps} steps (residual {res / ref:.2e}); raise "
+                "max_steps or check that the load admits an equilibrium"
+            )
+    finally:
+        if bar is not None:
+            bar.close()
+    if xs[-1] is not state.positions and not np.array_equal(xs[-1], state.positions):
+        xs.append(state.positions.copy())
+        qs.append(state.quaternions.copy())
+        taus.append(tau)
+    sol = StaticSolution(
+        model=model,
+        positions=np.array(xs),
+        quaternions=np.array(qs),
+        load_factors=np.ones(len(xs)),
+        status=status,
+        message=message,
+        history=history,
+        wall_time=time.perf_counter() - t0,
+        diagnostics={"pseudo_time": np.array(taus), "initial_damping": c0},
+    )
+    if status is not Status.CONVERGED and raise_on_failure:
+        raise SolverError(message)
+    return sol
