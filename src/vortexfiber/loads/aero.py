@@ -25,6 +25,14 @@ from vortexfiber.rod.mesh import Rod, RodState
 
 __all__ = ["AirDrag"]
 
+_EZX = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # e_z x (.)
+
+
+def _ez_cross(p: np.ndarray) -> np.ndarray:
+    """e_z x p for points (m, 3)."""
+    return np.column_stack([-p[:, 1], p[:, 0], np.zeros(len(p))])
+
+
 _GAUSS_XI = np.array([0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0)])
 _GAUSS_W = np.array([0.5, 0.5])
 
@@ -40,6 +48,9 @@ class AirDrag:
     model : drag coefficient laws.
     time : flow time (s) used in statics; dynamics passes its own time.
     scale_with_load : multiply the force by the load factor (stepwise loading of the air).
+    frame_rotation : angular velocity Omega (rad/s, about +z) of the frame in which the fibre
+        state is given: a fibre at rest in that frame moves with ``Omega e_z x x`` through the
+        air, so the relative velocity is ``w = u - Omega e_z x x - v``.
     """
 
     flow: FlowField
@@ -47,6 +58,7 @@ class AirDrag:
     model: DragModel = DEFAULT_DRAG_MODEL
     time: float = 0.0
     scale_with_load: bool = True
+    frame_rotation: float = 0.0
     name: str = "drag"
     last_info: dict = field(default_factory=dict)
 
@@ -77,6 +89,9 @@ class AirDrag:
         flow = self.flow
         u, grad = flow.velocity_and_gradient(pts, t)
         w = u.reshape(ne, 2, 3)
+        om = self.frame_rotation
+        if om != 0.0:
+            w = w - om * _ez_cross(pts).reshape(ne, 2, 3)
         if velocities is not None:
             va, vb = velocities[:-1], velocities[1:]
             w = w - (va[:, None, :] + _GAUSS_XI[None, :, None] * (vb - va)[:, None, :])
@@ -108,6 +123,8 @@ class AirDrag:
         jac = None
         if tangent:
             g = grad.reshape(ne, 2, 3, 3)
+            if om != 0.0:
+                g = g - om * _EZX[None, None, :, :]
             dfw = df_dw.reshape(ne, 2, 3, 3) * scale
             dfe = df_de.reshape(ne, 2, 3, 3) * scale
             unit = e / le[:, None]
@@ -123,6 +140,30 @@ class AirDrag:
                     )
                     jac[:, 6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = blk
         return LoadTerms(force=force, element_jacobian=jac, info=info)
+
+    def omega_derivative(self, rod: Rod, state: RodState, load_factor: float = 1.0) -> np.ndarray:
+        """d force / d frame_rotation, (n, 6): the drag's sensitivity to the whirl rate."""
+        x = state.positions
+        ne = len(x) - 1
+        e = x[1:] - x[:-1]
+        le = np.linalg.norm(e, axis=1)
+        pts = self.quadrature_points(x).reshape(-1, 3)
+        u = self.flow.velocity(pts, self.time) - self.frame_rotation * _ez_cross(pts)
+        _, df_dw, _ = drag_per_length_jacobian(
+            u,
+            np.repeat(e, 2, axis=0),
+            self.diameter,
+            self.flow.density,
+            self.flow.viscosity,
+            self.model,
+        )
+        scale = load_factor if self.scale_with_load else 1.0
+        dfd = -np.einsum("gij,gj->gi", df_dw, _ez_cross(pts)).reshape(ne, 2, 3) * scale
+        wq = _GAUSS_W[None, :] * le[:, None]
+        out = np.zeros((ne + 1, 6))
+        out[:-1, :3] += np.einsum("eg,egk->ek", wq * (1.0 - _GAUSS_XI)[None, :], dfd)
+        out[1:, :3] += np.einsum("eg,egk->ek", wq * _GAUSS_XI[None, :], dfd)
+        return out
 
     def velocity_jacobian(
         self,

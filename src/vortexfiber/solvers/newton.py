@@ -46,6 +46,8 @@ class NewtonSettings:
     line_search : "none", "residual" or "monotone" (halving, at most ``max_cuts`` times).
     max_rotation : largest rotation increment (rad) a single Newton step may apply to a node;
         larger steps are scaled down (a trust region for the first iterations).
+    max_translation : largest node displacement (m) of a single Newton step, or None; with
+        penalty contact this keeps a step from tunnelling through the wall.
     """
 
     tolerance: float = 1e-9
@@ -54,6 +56,7 @@ class NewtonSettings:
     line_search: str = "none"
     max_cuts: int = 8
     max_rotation: float = 1.0
+    max_translation: float | None = None
     divergence: float = 1e12
 
     def __post_init__(self) -> None:
@@ -134,6 +137,10 @@ def newton(
         dnorm = increment_norm(d, length)
         rot = float(np.max(np.linalg.norm(d.reshape(-1, 6)[:, 3:], axis=1)))
         alpha = 1.0 if rot <= settings.max_rotation else settings.max_rotation / rot
+        if settings.max_translation is not None:
+            mt = float(np.max(np.abs(d.reshape(-1, 6)[:, :3])))
+            if mt * alpha > settings.max_translation:
+                alpha = settings.max_translation / mt
         for _ in range(settings.max_cuts + 1):
             if anchor >= 0:
                 update_state_geometric(x, q, d, alpha, xt, qt, anchor)

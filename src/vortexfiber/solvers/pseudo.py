@@ -46,6 +46,7 @@ class PseudoTransientSettings:
         state; its convergence ends the march.
     final_damping : see ``switch_residual``.
     growth_limit : c changes by at most this factor per step.
+    easy_iterations : a step whose Newton solve took at most this many iterations halves c.
     max_motion : largest node motion per step as a fraction of the fibre length; larger
         motions make the next step shorter.
     newton : Newton settings of each step.
@@ -58,6 +59,7 @@ class PseudoTransientSettings:
     switch_residual: float = 1e-3
     growth_limit: float = 2.0
     max_motion: float = 0.05
+    easy_iterations: int = 6
     store_every: int = 1
     newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(max_iterations=15))
 
@@ -105,6 +107,8 @@ def solve_pseudo_transient(
         * np.finfo(float).eps
         * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
     )
+    held = np.flatnonzero(model.fixed[:, :3].any(axis=1))
+    anchor = int(held[0]) if held.size == 1 else -1
     damper = _Damper(rod.segment_lengths())
     state = model.impose(initial.copy() if initial is not None else rod.reference_state(), 1.0)
 
@@ -143,7 +147,7 @@ def solve_pseudo_transient(
                 r, ab, _ = model.residual(s, 1.0, tangent, extra=(damper.terms(s),))
                 return r, ab, ref
 
-            result = newton(residual, state, length, settings.newton, floor, base_force)
+            result = newton(residual, state, length, settings.newton, floor, base_force, anchor)
             rec = IncrementRecord(
                 load_factor=1.0,
                 step=1.0 / c if c > 0 else np.inf,
@@ -175,6 +179,7 @@ def solve_pseudo_transient(
                     settings.newton,
                     floor,
                     base_force,
+                    anchor,
                 )
                 if plain.converged:
                     state = plain.state
@@ -193,7 +198,7 @@ def solve_pseudo_transient(
             # motions let it grow further, large motions shrink it
             motion = float(np.max(np.abs(state.positions - damper.prev))) / length
             ratio = res / max(last_res, 1e-300)
-            if result.iterations <= 4:
+            if result.iterations <= settings.easy_iterations:
                 ratio *= 0.5
             if motion > settings.max_motion:
                 ratio = max(ratio, motion / settings.max_motion)

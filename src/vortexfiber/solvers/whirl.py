@@ -1,0 +1,329 @@
+"""Steady whirl of a free-end fibre: static equilibrium in a frame rotating about the axis.
+
+A fibre on an axisymmetric spindle in a swirling flow cannot be at rest in the laboratory
+frame: the contact with a surface of revolution carries no torque about the axis, so the air's
+torque on the wrapped tail would have to pass through the few micrometres of fibre at the
+head, and the fibre would wind up without end. What the paper calls the fibre's "static
+balance" (sec. 3.1) is therefore solved here as the steady state of a fibre that whirls with
+the vortex at an angular velocity ``Omega`` (the free ends of vortex-spun fibres rotate at
+about 3e5 rpm, PHYSICS.md sec. 4). In the frame rotating with the fibre the state is static:
+the air moves relative to it with ``w = u - Omega e_z x x``, each lumped mass feels the
+centrifugal force, and ``Omega`` is the extra unknown fixed by the torque balance about the
+axis, ``T(q, Omega) = sum_i (e_z x x_i) . F_air,i = 0`` (contact and centrifugal forces have
+no torque about the axis). The head's rotation about the axis is held (it only fixes the
+gauge of the symmetry).
+
+Each Newton step solves the bordered system
+
+    [K   dr/dOmega] [dq    ]     [r]
+    [dT/dq  dT/dOmega] [dOmega] = -[T]
+
+with two back-substitutions of the banded LU of ``K``. The march in pseudo-time of
+:mod:`vortexfiber.solvers.pseudo` (a viscous regularisation that bounds the motion per step and
+decays as the residual falls) carries the fibre from its initial shape to the equilibrium; the
+last step is solved without the regularisation, so the result is a true steady state.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from vortexfiber.errors import SolverError
+from vortexfiber.loads.aero import AirDrag, _ez_cross
+from vortexfiber.loads.inertia import CentrifugalLoad
+from vortexfiber.problem import Model
+from vortexfiber.rod.assembly import update_state_geometric
+from vortexfiber.rod.mesh import RodState
+from vortexfiber.solvers.linalg import BandLU
+from vortexfiber.solvers.newton import scaled_norm
+from vortexfiber.solvers.pseudo import PseudoTransientSettings, _Damper
+from vortexfiber.solvers.static import StaticSolution
+from vortexfiber.solvers.status import IncrementRecord, Status
+
+__all__ = ["WhirlResult", "air_torque", "initial_whirl_rate", "solve_whirl"]
+
+
+@dataclass
+class WhirlResult:
+    """A bordered Newton solve."""
+
+    state: RodState
+    omega: float
+    converged: bool
+    iterations: int
+    residuals: list[float]
+    reason: str
+
+
+def air_torque(drag_force: np.ndarray, positions: np.ndarray) -> float:
+    """Torque about +z (N m) of nodal air forces (n, 6) at positions (n, 3)."""
+    return float(np.sum(drag_force[:, :3] * _ez_cross(positions)))
+
+
+def _torque_gradient(drag_force, element_jacobian, positions) -> np.ndarray:
+    """dT/dq (6n,): T = sum_j F_j . (e_z x x_j)."""
+    n = len(positions)
+    t = _ez_cross(positions)
+    g = np.zeros((n, 6))
+    g[:, :3] = np.cross(drag_force[:, :3], np.array([0.0, 0.0, 1.0]))
+    if element_jacobian is not None:
+        ta, tb = t[:-1], t[1:]
+        for i in range(2):  # d/dx of local node i
+            cols = slice(6 * i, 6 * i + 3)
+            contrib = np.einsum("ekm,ek->em", element_jacobian[:, 0:3, cols], ta)
+            contrib += np.einsum("ekm,ek->em", element_jacobian[:, 6:9, cols], tb)
+            g[i : n - 1 + i, :3] += contrib
+    return g.reshape(-1)
+
+
+def initial_whirl_rate(drag: AirDrag, positions: np.ndarray) -> float:
+    """A first guess of Omega: the mean air angular velocity u_theta / r seen by the fibre,
+    weighted by r^2 (the torque lever) over the nodes away from the axis."""
+    r = np.hypot(positions[:, 0], positions[:, 1])
+    u = drag.flow.velocity(positions, drag.time)
+    ut = np.sum(u * _ez_cross(positions), axis=1) / np.maximum(r, 1e-12)
+    w = np.where(r > 0.1 * max(float(r.max()), 1e-12), r**2, 0.0)
+    if w.sum() == 0:
+        return 0.0
+    return float(np.sum(w * ut / np.maximum(r, 1e-12)) / w.sum())
+
+
+def _bordered_newton(
+    model: Model,
+    drag: AirDrag,
+    centrifugal: CentrifugalLoad | None,
+    state: RodState,
+    omega: float,
+    damper: _Damper | None,
+    anchor: int,
+    ref: float,
+    torque_ref: float,
+    tol: float,
+    max_iterations: int,
+    max_rotation: float,
+) -> WhirlResult:
+    rod = model.rod
+    length = rod.length
+    fixed = model.fixed_mask()
+    x, q = state.positions.copy(), state.quaternions.copy()
+    xt, qt = np.empty_like(x), np.empty_like(q)
+
+    def evaluate(s: RodState, om: float):
+        drag.frame_rotation = om
+        if centrifugal is not None:
+            centrifugal.omega = om
+        extra = (damper.terms(s),) if damper is not None else ()
+        r, ab, terms = model.residual(s, 1.0, True, extra=extra)
+        k = model.loads.index(drag)
+        dterm = terms[k]
+        torque = air_torque(dterm.force, s.positions)
+        return r, ab, dterm, torque
+
+    s = RodState(x, q)
+    r, ab, dterm, torque = evaluate(s, omega)
+    history: list[float] = []
+    for it in range(max_iterations + 1):
+        res = max(scaled_norm(r, length) / ref, abs(torque) / torque_ref)
+        history.append(res)
+        if not np.isfinite(res):
+            return WhirlResult(s, omega, False, it, history, "residual is NaN")
+        if res <= tol:
+            return WhirlResult(s, omega, True, it, history, "residual")
+        if it == max_iterations:
+            break
+        assert ab is not None
+        dr_dom = -drag.omega_derivative(rod, s).reshape(-1)
+        if centrifugal is not None:
+            dr_dom -= centrifugal.omega_derivative(rod, s).reshape(-1)
+        dr_dom[fixed] = 0.0
+        dT_dq = _torque_gradient(dterm.force, dterm.element_jacobian, s.positions)
+        dT_dq[fixed] = 0.0
+        dT_dom = float(np.sum(drag.omega_derivative(rod, s)[:, :3] * _ez_cross(s.positions)))
+        try:
+            lu = BandLU(ab)
+        except SolverError:
+            return WhirlResult(s, omega, False, it, history, "singular tangent")
+        y = lu.solve(-r)
+        z = lu.solve(dr_dom)
+        denom = dT_dom - float(dT_dq @ z)
+        if denom == 0 or not np.isfinite(denom):
+            return WhirlResult(s, omega, False, it, history, "torque balance is singular")
+        dom = (-torque - float(dT_dq @ y)) / denom
+        d = y - z * dom
+        rot = float(np.max(np.linalg.norm(d.reshape(-1, 6)[:, 3:], axis=1)))
+        alpha = 1.0 if rot <= max_rotation else max_rotation / rot
+        update_state_geometric(x, q, d, alpha, xt, qt, anchor)
+        x, xt = xt, x
+        q, qt = qt, q
+        omega += alpha * dom
+        s = RodState(x, q)
+        r, ab, dterm, torque = evaluate(s, omega)
+    return WhirlResult(s, omega, False, max_iterations, history, "no convergence")
+
+
+def solve_whirl(
+    model: Model,
+    drag: AirDrag,
+    centrifugal: CentrifugalLoad | None,
+    *,
+    head: int = 0,
+    omega0: float | None = None,
+    settings: PseudoTransientSettings | None = None,
+    progress: bool = False,
+    raise_on_failure: bool = True,
+) -> StaticSolution:
+    """Steady whirling equilibrium of a fibre held at ``head`` (see the module docstring).
+
+    ``model`` must contain ``drag`` (and ``centrifugal``, if given) among its loads, and the
+    head node must be clamped. Returns a :class:`StaticSolution` whose ``diagnostics`` hold
+    ``omega`` (rad/s) and its history.
+    """
+    settings = settings or PseudoTransientSettings()
+    model.check()
+    if drag not in model.loads:
+        raise SolverError("solve_whirl: the drag load must be one of the model's loads")
+    rod = model.rod
+    length = rod.length
+    ei = float(np.max(rod.ck[:, 1:]))
+    base_force = ei / length**2
+    floor = (
+        256
+        * np.finfo(float).eps
+        * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
+    )
+    state = model.impose(rod.reference_state(), 1.0)
+    omega = initial_whirl_rate(drag, state.positions) if omega0 is None else float(omega0)
+    drag.frame_rotation = omega
+    if centrifugal is not None:
+        centrifugal.omega = omega
+    _, _, terms = model.residual(state, 1.0, False)
+    fext = sum((t.force for t in terms), np.zeros((rod.n_nodes, 6)))
+    ref = max(scaled_norm(fext.reshape(-1), length), base_force)
+    radius = max(float(np.max(np.hypot(state.positions[:, 0], state.positions[:, 1]))), 1e-6)
+    torque_ref = ref * radius
+    tol = max(settings.newton.tolerance, floor / ref)
+    damper = _Damper(rod.segment_lengths())
+    c0 = (
+        settings.initial_damping
+        if settings.initial_damping is not None
+        else (ref / float(np.mean(damper.seg))) / (settings.initial_motion * length)
+    )
+    c = c0
+    t0 = time.perf_counter()
+    xs, qs, oms = [state.positions.copy()], [state.quaternions.copy()], [omega]
+    history: list[IncrementRecord] = []
+    status, message = Status.FAILED, ""
+    last_res = np.inf
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=settings.max_steps, desc="pseudo-time steps", unit="step", leave=False)
+    newton_it = settings.newton.max_iterations
+    try:
+        for k in range(settings.max_steps):
+            damper.c = c
+            damper.prev = state.positions.copy()
+            res_step = _bordered_newton(
+                model,
+                drag,
+                centrifugal,
+                state,
+                omega,
+                damper,
+                head,
+                ref,
+                torque_ref,
+                tol,
+                newton_it,
+                settings.newton.max_rotation,
+            )
+            history.append(
+                IncrementRecord(
+                    1.0, 1.0 / c, res_step.iterations, res_step.residuals, res_step.converged
+                )
+            )
+            if bar is not None:
+                bar.update(1)
+            if not res_step.converged:
+                c *= 4.0
+                continue
+            motion = float(np.max(np.abs(res_step.state.positions - state.positions))) / length
+            state, omega = res_step.state, res_step.omega
+            xs.append(state.positions.copy())
+            qs.append(state.quaternions.copy())
+            oms.append(omega)
+            # true residual without the regularisation
+            plain_r, _, plain_terms = model.residual(state, 1.0, False)
+            dforce = plain_terms[model.loads.index(drag)].force
+            res = max(
+                scaled_norm(plain_r, length) / ref,
+                abs(air_torque(dforce, state.positions)) / torque_ref,
+            )
+            if bar is not None:
+                bar.set_postfix(residual=f"{res:.1e}", omega=f"{omega:.3g}")
+            if res <= settings.switch_residual or c <= settings.final_damping * c0:
+                final = _bordered_newton(
+                    model,
+                    drag,
+                    centrifugal,
+                    state,
+                    omega,
+                    None,
+                    head,
+                    ref,
+                    torque_ref,
+                    tol,
+                    newton_it,
+                    settings.newton.max_rotation,
+                )
+                if final.converged:
+                    state, omega = final.state, final.omega
+                    xs.append(state.positions.copy())
+                    qs.append(state.quaternions.copy())
+                    oms.append(omega)
+                    history.append(
+                        IncrementRecord(1.0, np.inf, final.iterations, final.residuals, True)
+                    )
+                    status = Status.CONVERGED
+                    message = (
+                        f"steady whirl at {omega:.4g} rad/s ({omega * 30 / np.pi:.4g} rpm) by "
+                        f"pseudo-transient continuation in {k + 1} steps and a final Newton "
+                        f"solve ({final.iterations} iterations)"
+                    )
+                    break
+            ratio = res / last_res if np.isfinite(last_res) else 1.0
+            if res_step.iterations <= settings.easy_iterations:
+                ratio *= 0.5
+            if motion > settings.max_motion:
+                ratio = max(ratio, motion / settings.max_motion)
+            c *= float(np.clip(ratio, 1.0 / settings.growth_limit, settings.growth_limit))
+            last_res = res
+        else:
+            message = (
+                f"no steady whirl found in {settings.max_steps} pseudo-time steps (residual "
+                f"{last_res:.2e}); raise solver.max_increments or refine the mesh"
+            )
+    finally:
+        if bar is not None:
+            bar.close()
+    drag.frame_rotation = omega
+    if centrifugal is not None:
+        centrifugal.omega = omega
+    sol = StaticSolution(
+        model=model,
+        positions=np.array(xs),
+        quaternions=np.array(qs),
+        load_factors=np.ones(len(xs)),
+        status=status,
+        message=message,
+        history=history,
+        wall_time=time.perf_counter() - t0,
+        diagnostics={"omega": omega, "omega_history": np.array(oms), "initial_damping": c0},
+    )
+    if status is not Status.CONVERGED and raise_on_failure:
+        raise SolverError(message)
+    return sol
