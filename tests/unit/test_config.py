@@ -83,7 +83,7 @@ def _everything_set() -> Scenario:
 
 def test_every_key_has_unit_description_and_valid_default():
     keys = schema_keys()
-    assert len(keys) == len(set(keys)) == 66
+    assert len(keys) == len(set(keys)) == 68
     for key in keys:
         spec = field_spec(key)
         assert spec is not None
@@ -545,7 +545,7 @@ def test_presets_list_and_values():
             1.33,
         )
         assert s.process.delivery_speed == 6.0
-        assert s.airflow.model == "paper"
+        assert s.airflow.model == "swirl"
     a, b = load_preset(PRESETS[0]), load_preset(PRESETS[1])
     assert dataclasses.replace(a, name=b.name, description=b.description, process=b.process) == b
 

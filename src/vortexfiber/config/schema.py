@@ -67,6 +67,7 @@ NormalDragLaw = Literal["munson-kaplun", "white", "cotton-1977"]
 TangentialDragLaw = Literal["sqrt", "kase-matsuo"]
 SolverMode = Literal["static", "dynamic"]
 Continuation = Literal["load", "pseudo-transient"]
+StaticFrame = Literal["whirl", "laboratory"]
 Integrator = Literal["generalized-alpha", "midpoint"]
 
 
@@ -571,6 +572,14 @@ class SpindleConfig(_Section):
         gt=0.0,
         le=2e-3,
     )
+    head_depth: float = _number(
+        0.5e-3,
+        "m",
+        "Depth inside the bore, on the axis, at which the fibre head is held in the yarn core "
+        "(the paper's fixed head constraint); the free fibre runs from there to the nip.",
+        gt=0.0,
+        le=0.05,
+    )
     profile: tuple[tuple[float, float], ...] = _spec(
         (),
         FieldSpec(
@@ -716,7 +725,12 @@ class SwirlConfig(_Section):
         le=1000.0,
     )
     core_radius: float = _number(
-        1.0e-3, "m", "Core radius r_c of the vortex profile.", gt=0.0, le=0.02
+        1.0e-3,
+        "m",
+        "Radius at which the tangential velocity peaks (each profile's own core radius is "
+        "derived from it: r_c = core_radius / 1.12091 for lamb-oseen and burgers).",
+        gt=0.0,
+        le=0.02,
     )
     vatistas_n: float = _number(
         2.0,
@@ -743,7 +757,8 @@ class SwirlConfig(_Section):
     radial_velocity: float = _number(
         5.0,
         "m/s",
-        "Radial air velocity u_r, positive outward from the axis (e_r).",
+        "Radial air velocity scale, positive INWARD (towards the axis: the sink flow of the "
+        "nozzle); for burgers it sets the strain a = 2 radial_velocity / core_radius.",
         ge=-500.0,
         le=500.0,
     )
@@ -756,11 +771,11 @@ class SwirlConfig(_Section):
         le=1.0,
     )
     wall_layer: float = _number(
-        0.1e-3,
+        0.2e-3,
         "m",
-        "Thickness of the layer over the spindle surface in which the air velocity falls to "
-        "zero at the wall (no slip); 0 = no wall layer.",
-        ge=0.0,
+        "Thickness of the layer over the spindle surface across which the wall-normal air "
+        "velocity is blended out, so that the air slides along the spindle (no penetration).",
+        gt=0.0,
         le=5e-3,
     )
 
@@ -783,7 +798,7 @@ class PaperFlowConfig(_Section):
         ),
     )
     axis_core_radius: float = _number(
-        0.3e-3,
+        0.5e-3,
         "m",
         "Radius about the spindle axis inside which the paper's velocities (functions of H "
         "only) are tapered to zero, so that the field is finite and smooth on the axis.",
@@ -799,7 +814,7 @@ class AirflowConfig(_Section):
     _PATH: ClassVar[str] = "airflow"
 
     model: AirflowModel = field(
-        default="paper",
+        default="swirl",
         metadata=_choice(
             get_args(AirflowModel),
             "Velocity-field model. "
@@ -966,13 +981,24 @@ class SolverConfig(_Section):
         le=0.1,
     )
     continuation: Continuation = field(
-        default="load",
+        default="pseudo-transient",
         metadata=_choice(
             get_args(Continuation),
             'Path-following of a static solve. "load": plain load stepping; "pseudo-transient": '
             "viscously regularised continuation whose end state is checked to be a true static "
             "equilibrium (passes the limit points of the flip over the spindle tip, PHYSICS.md "
             "sec. 7).",
+        ),
+    )
+    frame: StaticFrame = field(
+        default="whirl",
+        metadata=_choice(
+            get_args(StaticFrame),
+            'Frame of a static solve. "whirl": the steady state of a fibre whirling with the '
+            "vortex, static in a frame rotating at the rate fixed by the torque balance about "
+            "the spindle axis (frictionless contact with a surface of revolution carries no "
+            "torque, so a wrapped fibre cannot be at rest in the laboratory; see "
+            'docs/notes/static-wrap.md); "laboratory": at rest in the laboratory frame.',
         ),
     )
     t_end: float = _number(5e-3, "s", "End time of a dynamic run.", gt=0.0, le=10.0)

@@ -18,7 +18,7 @@ from vortexfiber.rod.element import element_strains
 from vortexfiber.rod.rotations import quaternion_from_matrix, quaternions_to_matrices
 from vortexfiber.rod.section import Section
 
-__all__ = ["Rod", "RodState", "arc_nodes"]
+__all__ = ["Rod", "RodState", "arc_nodes", "frames_along"]
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,9 @@ def _transport(t_prev: np.ndarray, t_new: np.ndarray, v: np.ndarray) -> np.ndarr
     return v * c + np.cross(k, v) * s + k * np.dot(k, v) * (1 - c)
 
 
-def _reference_frames(x: np.ndarray, normal: np.ndarray | None) -> np.ndarray:
+def frames_along(x: np.ndarray, normal: np.ndarray | None) -> np.ndarray:
+    """Unit quaternions (n, 4) of node frames along a polyline: d1 on the tangent (bisector of
+    the adjacent chords), d2 parallel-transported from ``normal`` at the first node."""
     t = _node_tangents(x)
     if normal is None:
         # any vector not parallel to the first tangent
@@ -146,7 +148,7 @@ class Rod:
                 raise InputError(f"Rod: frames must have shape ({len(x)}, 4), got {q.shape}")
             q /= np.linalg.norm(q, axis=1, keepdims=True)
         else:
-            q = _reference_frames(x, self.normal)
+            q = frames_along(x, self.normal)
         q.setflags(write=False)
         object.__setattr__(self, "reference_quaternions", q)
         ne = len(x) - 1

@@ -68,6 +68,31 @@ class PseudoTransientSettings:
             raise InputError("pseudo-transient: need max_steps >= 1 and 0 < initial_motion < 1")
 
 
+def next_damping(
+    c: float,
+    settings: PseudoTransientSettings,
+    *,
+    residual: float,
+    last_residual: float,
+    motion: float,
+    iterations: int,
+) -> float:
+    """The regularisation for the next pseudo step.
+
+    Switched evolution relaxation (c proportional to the residual) combined with a control of
+    the motion per step towards ``max_motion / 2`` (a step that moved little lets the next one
+    go further) and of the Newton effort (an easy solve halves c). The change per step is
+    limited to ``growth_limit``.
+    """
+    ratio = residual / last_residual if np.isfinite(last_residual) and last_residual > 0 else 1.0
+    ratio = min(ratio, max(motion / (0.5 * settings.max_motion), 1e-3))
+    if iterations <= settings.easy_iterations:
+        ratio *= 0.5
+    if motion > settings.max_motion:
+        ratio = max(ratio, motion / settings.max_motion)
+    return c * float(np.clip(ratio, 1.0 / settings.growth_limit, settings.growth_limit))
+
+
 class _Damper:
     """The regularising drag ``-c l (x - x_prev)`` as a load with its node Jacobian."""
 
@@ -162,6 +187,13 @@ def solve_pseudo_transient(
                 bar.set_postfix(residual=f"{last_res / ref:.1e}", damping=f"{c / c0:.1e}")
             if not result.converged:
                 c *= 4.0
+                if c > 1e8 * c0:
+                    message = (
+                        "pseudo-transient continuation stalled: Newton failed even with a "
+                        f"regularisation 1e8 times the initial one (step {k + 1}); refine the "
+                        "mesh (mesh.elements, mesh.grading) or check the loads"
+                    )
+                    break
                 continue
             state = result.state
             tau += 1.0 / c
@@ -197,12 +229,14 @@ def solve_pseudo_transient(
             # SER: the pseudo step grows as the true residual falls; easy Newton solves and small
             # motions let it grow further, large motions shrink it
             motion = float(np.max(np.abs(state.positions - damper.prev))) / length
-            ratio = res / max(last_res, 1e-300)
-            if result.iterations <= settings.easy_iterations:
-                ratio *= 0.5
-            if motion > settings.max_motion:
-                ratio = max(ratio, motion / settings.max_motion)
-            c *= float(np.clip(ratio, 1.0 / settings.growth_limit, settings.growth_limit))
+            c = next_damping(
+                c,
+                settings,
+                residual=res,
+                last_residual=last_res,
+                motion=motion,
+                iterations=result.iterations,
+            )
             last_res = res
         else:
             message = (

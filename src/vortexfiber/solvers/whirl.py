@@ -39,7 +39,7 @@ from vortexfiber.rod.assembly import update_state_geometric
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.solvers.linalg import BandLU
 from vortexfiber.solvers.newton import scaled_norm
-from vortexfiber.solvers.pseudo import PseudoTransientSettings, _Damper
+from vortexfiber.solvers.pseudo import PseudoTransientSettings, _Damper, next_damping
 from vortexfiber.solvers.static import StaticSolution
 from vortexfiber.solvers.status import IncrementRecord, Status
 
@@ -135,13 +135,14 @@ def _bordered_newton(
         if it == max_iterations:
             break
         assert ab is not None
-        dr_dom = -drag.omega_derivative(rod, s).reshape(-1)
+        dfd = drag.omega_derivative(rod, s)
+        dr_dom = -dfd.reshape(-1)
         if centrifugal is not None:
             dr_dom -= centrifugal.omega_derivative(rod, s).reshape(-1)
         dr_dom[fixed] = 0.0
         dT_dq = _torque_gradient(dterm.force, dterm.element_jacobian, s.positions)
         dT_dq[fixed] = 0.0
-        dT_dom = float(np.sum(drag.omega_derivative(rod, s)[:, :3] * _ez_cross(s.positions)))
+        dT_dom = float(np.sum(dfd[:, :3] * _ez_cross(s.positions)))
         try:
             lu = BandLU(ab)
         except SolverError:
@@ -171,6 +172,7 @@ def solve_whirl(
     *,
     head: int = 0,
     omega0: float | None = None,
+    initial: RodState | None = None,
     settings: PseudoTransientSettings | None = None,
     progress: bool = False,
     raise_on_failure: bool = True,
@@ -179,7 +181,8 @@ def solve_whirl(
 
     ``model`` must contain ``drag`` (and ``centrifugal``, if given) among its loads, and the
     head node must be clamped. Returns a :class:`StaticSolution` whose ``diagnostics`` hold
-    ``omega`` (rad/s) and its history.
+    ``omega`` (rad/s) and its history. ``initial`` is the start state (default: the
+    reference configuration).
     """
     settings = settings or PseudoTransientSettings()
     model.check()
@@ -194,7 +197,7 @@ def solve_whirl(
         * np.finfo(float).eps
         * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
     )
-    state = model.impose(rod.reference_state(), 1.0)
+    state = model.impose(initial.copy() if initial is not None else rod.reference_state(), 1.0)
     omega = initial_whirl_rate(drag, state.positions) if omega0 is None else float(omega0)
     drag.frame_rotation = omega
     if centrifugal is not None:
@@ -250,6 +253,13 @@ def solve_whirl(
                 bar.update(1)
             if not res_step.converged:
                 c *= 4.0
+                if c > 1e8 * c0:
+                    message = (
+                        "pseudo-transient continuation stalled: Newton failed even with a "
+                        f"regularisation 1e8 times the initial one (step {k + 1}); refine the "
+                        "mesh (mesh.elements, mesh.grading) or check the loads"
+                    )
+                    break
                 continue
             motion = float(np.max(np.abs(res_step.state.positions - state.positions))) / length
             state, omega = res_step.state, res_step.omega
@@ -295,12 +305,14 @@ def solve_whirl(
                         f"solve ({final.iterations} iterations)"
                     )
                     break
-            ratio = res / last_res if np.isfinite(last_res) else 1.0
-            if res_step.iterations <= settings.easy_iterations:
-                ratio *= 0.5
-            if motion > settings.max_motion:
-                ratio = max(ratio, motion / settings.max_motion)
-            c *= float(np.clip(ratio, 1.0 / settings.growth_limit, settings.growth_limit))
+            c = next_damping(
+                c,
+                settings,
+                residual=res,
+                last_residual=last_res,
+                motion=motion,
+                iterations=res_step.iterations,
+            )
             last_res = res
         else:
             message = (

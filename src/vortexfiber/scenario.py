@@ -1,0 +1,437 @@
+"""The vortex-spinning scenario: from a validated :class:`~vortexfiber.config.Scenario` to the
+rod problem of the paper (sec. 3.1) and its solution.
+
+Geometry of the free-end fibre (documented in ``docs/scenario-model.md``):
+
+- The head is held (clamped: the paper's "fixed constraint") in the yarn core on the spindle
+  axis, ``spindle.head_depth`` inside the bore. The fibre's stress-free reference shape is
+  straight, from the head along -z through the spindle inlet to the front-roller nip
+  ``nozzle.nip_to_spindle`` upstream: the fibre at the moment its tail leaves the nip. Its free
+  length is therefore ``nip_to_spindle + head_depth``; the rest of ``fiber.length`` lies in the
+  yarn downstream of the head.
+- The static solve starts from the tail laid back over the spindle tip along the outer surface
+  (the paper's assumption 4: "the free end of the fiber already exists when it is under the
+  airflow twisting"), a few micrometres off the wall. The flip from the straight start over
+  the tip is a buckling event of the compressed fibre, not a static path
+  (``docs/notes/static-wrap.md``); the dynamic mode follows it in time.
+- Loads: the air drag of :mod:`vortexfiber.loads.aero`, penalty contact with the spindle
+  (stiffness raised until the largest penetration meets ``contact.penetration_fraction``), and,
+  in the whirling frame, the centrifugal force of the lumped masses.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vortexfiber.analysis import WrapMetrics, wrap_metrics
+from vortexfiber.config import FibreProperties, Scenario
+from vortexfiber.errors import ConfigError
+from vortexfiber.flow.base import FlowField
+from vortexfiber.flow.registry import make_flow
+from vortexfiber.geometry import SolidOfRevolution, paper_spindle
+from vortexfiber.loads.aero import AirDrag
+from vortexfiber.loads.contact import PenaltyContact
+from vortexfiber.loads.drag import drag_per_length, make_drag_model
+from vortexfiber.loads.inertia import CentrifugalLoad
+from vortexfiber.problem import Model
+from vortexfiber.rod.mesh import Rod, RodState, frames_along
+from vortexfiber.rod.section import Section
+from vortexfiber.solvers.newton import NewtonSettings
+from vortexfiber.solvers.pseudo import PseudoTransientSettings, solve_pseudo_transient
+from vortexfiber.solvers.static import StaticSettings, StaticSolution, solve_static
+from vortexfiber.solvers.whirl import solve_whirl
+
+__all__ = [
+    "ScenarioProblem",
+    "ScenarioRun",
+    "build_problem",
+    "graded_arc_length",
+    "laid_back_shape",
+    "solve_scenario",
+]
+
+#: Distance of the laid-back start shape from the spindle surface, in fibre diameters.
+START_GAP_DIAMETERS = 2.0
+
+
+@dataclass
+class ScenarioProblem:
+    """Everything built from a scenario: the parts and the assembled rod model."""
+
+    scenario: Scenario
+    fibre: FibreProperties
+    spindle: SolidOfRevolution
+    flow: FlowField
+    drag: AirDrag
+    contact: PenaltyContact | None
+    centrifugal: CentrifugalLoad | None
+    model: Model
+    free_length: float
+    initial: RodState
+    allowed_penetration: float
+
+
+@dataclass
+class ScenarioRun:
+    """The solved scenario: the solution, the loads at each stored step and the metrics."""
+
+    problem: ScenarioProblem
+    solution: StaticSolution
+    omega: float | None
+    drag_force: np.ndarray
+    contact_force: np.ndarray
+    gap: np.ndarray
+    max_penetration: float
+    wrap: WrapMetrics
+    method: str
+    wall_time: float
+    penalty_stiffness: float
+    diagnostics: dict = field(default_factory=dict)
+
+
+def graded_arc_length(length: float, n: int, grading: float) -> np.ndarray:
+    """Node arc lengths (n + 1,) with geometrically varying elements, the first element
+    ``grading`` times the mean element length (1 = uniform)."""
+    if abs(grading - 1.0) < 1e-12:
+        return np.linspace(0.0, length, n + 1)
+    target = length / (grading * length / n)  # sum of q^i for i < n
+
+    def total(q: float) -> float:
+        return n if abs(q - 1) < 1e-14 else (q**n - 1) / (q - 1)
+
+    lo, hi = (1.0, 2.0) if grading < 1 else (0.0, 1.0)
+    if grading < 1:
+        while total(hi) < target:
+            hi *= 1.5
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if total(mid) > target:
+            hi = mid
+        else:
+            lo = mid
+    q = 0.5 * (lo + hi)
+    h = q ** np.arange(n)
+    s = np.concatenate([[0.0], np.cumsum(h)])
+    return s * (length / s[-1])
+
+
+def _make_spindle(s: Scenario) -> SolidOfRevolution:
+    sp = s.spindle
+    if sp.profile:
+        prof = np.array(sp.profile, dtype=float)
+        return SolidOfRevolution(prof, 0.5 * sp.bore_diameter, sp.tip_edge_radius)
+    return paper_spindle(
+        sp.reading, bore_diameter=sp.bore_diameter, tip_edge_radius=sp.tip_edge_radius
+    )
+
+
+def _make_flow(s: Scenario, spindle: SolidOfRevolution, base: Path | None) -> FlowField:
+    a = s.airflow
+    air = {"density": a.density, "viscosity": a.viscosity}
+    if a.model == "uniform":
+        return make_flow("uniform", velocity=tuple(a.uniform_velocity), **air)
+    if a.model == "swirl":
+        w = a.swirl
+        return make_flow(
+            "swirl",
+            profile=w.profile,
+            peak_tangential_velocity=w.peak_tangential_velocity,
+            core_radius=w.core_radius,
+            vatistas_n=w.vatistas_n,
+            swirl_direction=w.swirl_direction,
+            axial_velocity=w.axial_velocity,
+            radial_velocity=w.radial_velocity,
+            swirl_decay_length=w.swirl_decay_length,
+            jet_plane_z=s.nozzle.jet_plane_z,
+            wall=spindle,
+            wall_layer=w.wall_layer,
+            **air,
+        )
+    if a.model == "paper":
+        return make_flow(
+            "paper",
+            reading=a.paper.reading,
+            axis_core_radius=a.paper.axis_core_radius,
+            wall=spindle,
+            wall_layer=a.swirl.wall_layer,
+            **air,
+        )
+    path = Path(a.file)
+    if not path.is_absolute() and base is not None:
+        path = base / path
+    if not path.is_file():
+        raise ConfigError(f"airflow.file = {a.file!r}: file not found ({path})")
+    return make_flow("grid", file=str(path))
+
+
+def laid_back_shape(
+    spindle: SolidOfRevolution, head: np.ndarray, arc: np.ndarray, gap: float
+) -> np.ndarray:
+    """Nodes at arc lengths ``arc`` along a smooth path from the head, out of the bore, round
+    the spindle tip and down the outer surface, ``gap`` (m, centre line) off the wall, in the
+    meridian plane y = 0 (x > 0).
+
+    The fibre runs along the axis out of the bore, turns on a quarter-circle fillet to run
+    radially outward just upstream of the tip, and follows the offset of the tip edge and the
+    outer surface (tangent-continuous throughout). Nodes are placed so that every chord has
+    its element's reference length (no stretch).
+    """
+    prof = spindle.profile_polyline()  # (z, r), closed meridian section
+    start = int(np.argmin(prof[:, 0] + (prof[:, 1] < spindle.bore_radius + 1e-9) * 1e3))
+    outer = prof[start:]
+    keep = np.concatenate([[True], np.diff(outer[:, 0]) >= -1e-12]).cumprod().astype(bool)
+    outer = outer[keep]
+    pts = np.column_stack([outer[:, 1], np.zeros(len(outer)), outer[:, 0]])
+    _, nrm, _ = spindle.signed_distance(pts)
+    off = pts + nrm * gap
+    # resample the offset finely so that the join point can sit anywhere along it
+    so = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(off, axis=0), axis=1))])
+    fine_s = np.linspace(0.0, so[-1], max(int(so[-1] / 5e-6), 10))
+    off = np.column_stack([np.interp(fine_s, so, off[:, c]) for c in range(3)])
+    # out of the bore along the axis, a quarter-circle fillet to the radial direction just
+    # upstream of the tip, radially out to the front of the rounded edge, then along the offset
+    z_front = float(off[0, 2])
+    rho = min(0.5 * float(off[0, 0]), 0.5 * max(float(head[2]) - z_front, 1e-6))
+    theta = np.linspace(0.0, 0.5 * np.pi, 60)
+    fillet = np.column_stack(
+        [rho - rho * np.cos(theta), np.zeros_like(theta), z_front + rho - rho * np.sin(theta)]
+    )
+    path = np.vstack([head, fillet, off])
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    path = path[np.concatenate([[True], seg > 1e-12])]
+    s_path = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    if arc[-1] > s_path[-1]:
+        # run straight on along the last direction beyond the end of the spindle
+        direction = (path[-1] - path[-2]) / np.linalg.norm(path[-1] - path[-2])
+        path = np.vstack([path, path[-1] + direction * (arc[-1] - s_path[-1] + 1e-6)])
+        s_path = np.append(s_path, arc[-1] + 1e-6)
+    dense = np.linspace(0.0, s_path[-1], 40 * len(arc) + 400)
+    fine = np.column_stack([np.interp(dense, s_path, path[:, k]) for k in range(3)])
+    return _place_chords(fine, np.diff(arc))
+
+
+def _place_chords(path: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Walk a dense polyline placing nodes whose chords have the given lengths."""
+    nodes = [path[0]]
+    j = 0
+    for h in lengths:
+        x0 = nodes[-1]
+        while j < len(path) - 1 and np.linalg.norm(path[j + 1] - x0) < h:
+            j += 1
+        if j >= len(path) - 1:
+            step = path[-1] - path[-2]
+            nodes.append(x0 + h * step / np.linalg.norm(step))
+            continue
+        # the chord crosses the segment path[j] -> path[j + 1]: solve |a + t b - x0| = h
+        a, b = path[j] - x0, path[j + 1] - path[j]
+        qa, qb, qc = b @ b, 2 * a @ b, a @ a - h * h
+        tt = (-qb + np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa)
+        nodes.append(path[j] + min(max(tt, 0.0), 1.0) * b)
+    return np.array(nodes)
+
+
+def build_problem(scenario: Scenario, *, base_dir: Path | None = None) -> ScenarioProblem:
+    """Build the fibre, spindle, flow, loads and model of a scenario."""
+    s = scenario
+    fp = FibreProperties.from_config(s.fiber)
+    if s.fiber.length <= s.nozzle.nip_to_spindle:
+        raise ConfigError(
+            f"fiber.length = {s.fiber.length:g} m is not longer than nozzle.nip_to_spindle = "
+            f"{s.nozzle.nip_to_spindle:g} m: the fibre would leave the nip before its head "
+            "reached the spindle, so it is not a free-end fibre held in the yarn; use a longer "
+            "fibre or a shorter nip-to-spindle distance"
+        )
+    spindle = _make_spindle(s)
+    flow = _make_flow(s, spindle, base_dir)
+    d = fp.diameter
+    section = Section(
+        EA=fp.EA,
+        GA=fp.GA,
+        EI=fp.EI,
+        GJ=fp.GJ,
+        mass_per_length=fp.linear_mass,
+        rotary_inertia=(fp.polar_rotary_inertia, fp.rotary_inertia, fp.rotary_inertia),
+        diameter=d,
+        inextensible=s.fiber.inextensible,
+        torsion_free=s.fiber.torsion_free,
+    )
+    head = np.array([0.0, 0.0, s.spindle.head_depth])
+    free = s.nozzle.nip_to_spindle + s.spindle.head_depth
+    arc = graded_arc_length(free, s.mesh.elements, s.mesh.grading)
+    straight = head[None, :] - arc[:, None] * np.array([0.0, 0.0, 1.0])[None, :]
+    normal = np.array([1.0, 0.0, 0.0])
+    rod = Rod(straight, section, normal=normal)
+    model = Model(rod).clamp(0)
+
+    drag_model = make_drag_model(s.drag.normal_law, s.drag.tangential_law, aspect_ratio=free / d)
+    drag = AirDrag(flow, d, model=drag_model, scale_with_load=s.solver.continuation == "load")
+    model.add_load(drag)
+
+    allowed = s.contact.penetration_fraction * d
+    contact = None
+    if s.contact.enabled:
+        # first guess of the contact pressure: the tension of the whole fibre's drag at the
+        # peak air speed, bent over the tip edge; raised later if the penetration bound fails
+        speed = float(np.max(np.linalg.norm(flow.velocity(_probe_points(spindle)), axis=1)))
+        q_air = float(
+            np.linalg.norm(
+                drag_per_length(
+                    np.array([[0.0, speed, 0.0]]),
+                    np.array([[0.0, 0.0, 1.0]]),
+                    d,
+                    flow.density,
+                    flow.viscosity,
+                    drag_model,
+                )
+            )
+        )
+        pressure = max(q_air, q_air * free / (s.spindle.tip_edge_radius + 0.5 * d) * 0.1)
+        contact = PenaltyContact.from_allowed_penetration(
+            spindle,
+            diameter=d,
+            load_per_length=pressure,
+            penetration_fraction=s.contact.penetration_fraction,
+            friction=s.contact.friction_coefficient,
+            slip_velocity=s.contact.friction_regularisation_velocity,
+        )
+        model.add_load(contact)
+    centrifugal = None
+    if s.solver.frame == "whirl":
+        centrifugal = CentrifugalLoad()
+        model.add_load(centrifugal)
+
+    laid = laid_back_shape(spindle, head, arc, 0.5 * d + START_GAP_DIAMETERS * d)
+    initial = RodState(laid, frames_along(laid, normal))
+    return ScenarioProblem(
+        scenario=s,
+        fibre=fp,
+        spindle=spindle,
+        flow=flow,
+        drag=drag,
+        contact=contact,
+        centrifugal=centrifugal,
+        model=model,
+        free_length=free,
+        initial=initial,
+        allowed_penetration=allowed,
+    )
+
+
+def _probe_points(spindle: SolidOfRevolution) -> np.ndarray:
+    z = np.linspace(-2e-3, 0.5 * spindle.z_range[1], 25)
+    r = spindle.outer_radius(np.clip(z, 1e-6, None)) + 0.1e-3
+    return np.column_stack([r, np.zeros_like(z), z])
+
+
+def _solve_once(p: ScenarioProblem, initial: RodState, omega0: float | None, progress: bool):
+    s = p.scenario.solver
+    newton = NewtonSettings(
+        tolerance=s.tolerance,
+        max_iterations=min(s.max_iterations, 25),
+        max_translation=5.0 * p.fibre.diameter,
+    )
+    pseudo = PseudoTransientSettings(max_steps=s.max_increments, newton=newton)
+    if s.frame == "whirl":
+        sol = solve_whirl(
+            p.model,
+            p.drag,
+            p.centrifugal,
+            omega0=omega0,
+            initial=initial,
+            settings=pseudo,
+            progress=progress,
+        )
+        return sol, float(sol.diagnostics["omega"])
+    if s.continuation == "pseudo-transient":
+        return solve_pseudo_transient(
+            p.model, initial=initial, settings=pseudo, progress=progress
+        ), None
+    settings = StaticSettings(
+        increments=s.increments, max_increments=s.max_increments, newton=newton
+    )
+    return solve_static(p.model, initial=initial, settings=settings, progress=progress), None
+
+
+def solve_scenario(
+    scenario: Scenario, *, base_dir: Path | None = None, progress: bool = False
+) -> ScenarioRun:
+    """Build and solve a scenario (static mode); see the module docstring."""
+    if scenario.solver.mode != "static":
+        raise ConfigError(
+            f"solver.mode = {scenario.solver.mode!r} is not available yet; allowed now: 'static'"
+        )
+    t0 = time.perf_counter()
+    p = build_problem(scenario, base_dir=base_dir)
+    sol, omega = _solve_once(p, p.initial, None, progress)
+    rounds = 1
+    # raise the penalty stiffness until the penetration bound holds (re-solving from there)
+    while p.contact is not None:
+        gap_now = p.contact.gaps(sol.state.positions)[0]
+        pen = float(max(0.0, -np.min(gap_now)))
+        if pen <= p.allowed_penetration or rounds >= 6:
+            break
+        p.contact.stiffness *= min(20.0, 2.0 * pen / p.allowed_penetration)
+        sol2, omega = _solve_once(p, sol.state, omega, progress)
+        sol2.history = sol.history + sol2.history
+        sol2.positions = np.concatenate([sol.positions, sol2.positions[1:]])
+        sol2.quaternions = np.concatenate([sol.quaternions, sol2.quaternions[1:]])
+        sol2.load_factors = np.concatenate([sol.load_factors, sol2.load_factors[1:]])
+        sol = sol2
+        rounds += 1
+    steps = _output_steps(len(sol.positions), 200)
+    rod = p.model.rod
+    drag_f, contact_f, gaps = [], [], []
+    for k in steps:
+        st = RodState(sol.positions[k], sol.quaternions[k])
+        drag_f.append(p.drag.evaluate(rod, st, 1.0, False).force[:, :3])
+        if p.contact is not None:
+            contact_f.append(p.contact.evaluate(rod, st, 1.0, False).force[:, :3])
+            gaps.append(p.contact.gaps(st.positions)[0])
+        else:
+            contact_f.append(np.zeros((rod.n_nodes, 3)))
+            gaps.append(p.spindle.signed_distance(st.positions)[0] - 0.5 * p.fibre.diameter)
+    sol.positions = sol.positions[steps]
+    sol.quaternions = sol.quaternions[steps]
+    sol.load_factors = sol.load_factors[steps]
+    final_gap = gaps[-1]
+    max_pen = float(max(0.0, -np.min(final_gap)))
+    wrap = wrap_metrics(
+        sol.positions[-1],
+        p.spindle,
+        contact_gap=final_gap,
+        contact_tolerance=max(10e-6, 2 * p.fibre.diameter),
+    )
+    frame = (
+        f"steady whirl at {omega:.4g} rad/s ({omega * 30 / math.pi:.3g} rpm)"
+        if omega is not None
+        else "laboratory frame"
+    )
+    method = (
+        f"{frame}; pseudo-transient continuation from the tail laid back over the spindle, "
+        f"final unregularised Newton solve; penalty stiffness rounds: {rounds}"
+    )
+    return ScenarioRun(
+        problem=p,
+        solution=sol,
+        omega=omega,
+        drag_force=np.array(drag_f),
+        contact_force=np.array(contact_f),
+        gap=np.array(gaps),
+        max_penetration=max_pen,
+        wrap=wrap,
+        method=method,
+        wall_time=time.perf_counter() - t0,
+        penalty_stiffness=p.contact.stiffness if p.contact is not None else 0.0,
+    )
+
+
+def _output_steps(n: int, most: int) -> np.ndarray:
+    if n <= most:
+        return np.arange(n)
+    idx = np.unique(np.round(np.linspace(0, n - 1, most)).astype(int))
+    return idx

@@ -1,0 +1,47 @@
+"""Mesh study of the default scenario: the wrapped fibre does not depend on the element count.
+
+Acceptance of the scenario issue: the wrap angles change by less than 0.5 deg when the element
+count doubles. Cone 2 holds only a few segments in contact at the default settings (the tail
+lifts off past the cone break), so its angle is checked only where at least 10 segments lie on
+it at both resolutions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vortexfiber.config import apply_overrides, load_preset
+from vortexfiber.scenario import solve_scenario
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for n in (150, 300):
+        out[n] = solve_scenario(apply_overrides(load_preset(), [f"mesh.elements={n}"]))
+    return out
+
+
+def test_wrap_angles_converge_with_the_mesh(runs) -> None:
+    a, b = runs[150], runs[300]
+    assert a.solution.converged and b.solution.converged
+    ang_a, ang_b = a.wrap.wrap_angle_deg, b.wrap.wrap_angle_deg
+    print("wrap angles 150 el.:", ang_a, a.wrap.segment_count)
+    print("wrap angles 300 el.:", ang_b, b.wrap.segment_count)
+    assert abs(ang_a[0] - ang_b[0]) < 0.5
+    for k in range(1, len(ang_a)):
+        if min(a.wrap.segment_count[k], b.wrap.segment_count[k] // 2) >= 10:
+            assert abs(ang_a[k] - ang_b[k]) < 0.5
+    # the whirl rate and the winding are mesh independent too
+    assert a.omega == pytest.approx(b.omega, rel=1e-3)
+    assert a.wrap.total_turns == pytest.approx(b.wrap.total_turns, abs=0.01)
+
+
+def test_penetration_bound_and_wrap(runs) -> None:
+    for run in runs.values():
+        assert run.max_penetration <= run.problem.allowed_penetration
+        assert abs(run.wrap.total_turns) > 0.5
+        # the wrapped fibre sits on cone 1 with the paper's order of wrapping angle
+        assert 40.0 < run.wrap.wrap_angle_deg[0] < 80.0
+        assert np.isfinite(run.omega) and run.omega > 0
