@@ -23,13 +23,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from vortexfiber.errors import SolverError
+from vortexfiber.problem import Model
 from vortexfiber.rod.assembly import update_state, update_state_geometric
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.solvers.linalg import BandLU
 
 LINE_SEARCHES = ("none", "residual", "monotone")
 
-__all__ = ["LINE_SEARCHES", "NewtonResult", "NewtonSettings", "newton", "scaled_norm"]
+__all__ = [
+    "LINE_SEARCHES",
+    "NewtonResult",
+    "NewtonSettings",
+    "SolveScales",
+    "newton",
+    "scaled_norm",
+    "solve_scales",
+]
 
 ResidualFn = Callable[[RodState, bool], tuple[np.ndarray, np.ndarray | None, float]]
 
@@ -78,6 +87,39 @@ class NewtonResult:
     residuals: list[float]
     line_search_cuts: int
     reason: str
+
+
+@dataclass(frozen=True)
+class SolveScales:
+    """Scales shared by the nonlinear solvers of one model.
+
+    length : the rod length (m), which scales moments and rotations.
+    base_force : ``EI / L^2`` (N), the smallest reference force of the relative criterion.
+    floor : round-off level of the residual (N): strains carry about eps absolute error, times
+        the largest stiffness, so stiff penalty terms raise it above eps times the load.
+    anchor : the node for the chord-rotating update when it is the only one with fixed
+        positions, else -1.
+    """
+
+    length: float
+    base_force: float
+    floor: float
+    anchor: int
+
+
+def solve_scales(model: Model, geometric_update: bool = True) -> SolveScales:
+    """The :class:`SolveScales` of ``model``."""
+    rod = model.rod
+    length = rod.length
+    ei = float(np.max(rod.ck[:, 1:]))
+    floor = (
+        256
+        * np.finfo(float).eps
+        * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
+    )
+    held = np.flatnonzero(model.fixed[:, :3].any(axis=1))
+    anchor = int(held[0]) if held.size == 1 and geometric_update else -1
+    return SolveScales(length, ei / length**2, floor, anchor)
 
 
 def scaled_norm(r: np.ndarray, length: float) -> float:

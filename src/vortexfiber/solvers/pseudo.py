@@ -26,7 +26,7 @@ from vortexfiber.errors import InputError, SolverError
 from vortexfiber.loads.base import LoadTerms
 from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import RodState
-from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm
+from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
 from vortexfiber.solvers.static import StaticSolution
 from vortexfiber.solvers.status import IncrementRecord, Status
 
@@ -66,6 +66,15 @@ class PseudoTransientSettings:
     def __post_init__(self) -> None:
         if self.max_steps < 1 or not 0 < self.initial_motion < 1:
             raise InputError("pseudo-transient: need max_steps >= 1 and 0 < initial_motion < 1")
+
+
+def stall_message(step: int) -> str:
+    """The failure message of a march whose Newton solves fail at any regularisation."""
+    return (
+        "pseudo-transient continuation stalled: Newton failed even with a regularisation 1e8 "
+        f"times the initial one (step {step + 1}); refine the mesh (mesh.elements, "
+        "mesh.grading) or check the loads"
+    )
 
 
 def next_damping(
@@ -124,16 +133,9 @@ def solve_pseudo_transient(
     settings = settings or PseudoTransientSettings()
     model.check()
     rod = model.rod
-    length = rod.length
-    ei = float(np.max(rod.ck[:, 1:]))
-    base_force = ei / length**2
-    floor = (
-        256
-        * np.finfo(float).eps
-        * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
-    )
-    held = np.flatnonzero(model.fixed[:, :3].any(axis=1))
-    anchor = int(held[0]) if held.size == 1 else -1
+    scales = solve_scales(model, True)
+    length, base_force, floor = scales.length, scales.base_force, scales.floor
+    anchor = scales.anchor
     damper = _Damper(rod.segment_lengths())
     state = model.impose(initial.copy() if initial is not None else rod.reference_state(), 1.0)
 
@@ -188,11 +190,7 @@ def solve_pseudo_transient(
             if not result.converged:
                 c *= 4.0
                 if c > 1e8 * c0:
-                    message = (
-                        "pseudo-transient continuation stalled: Newton failed even with a "
-                        f"regularisation 1e8 times the initial one (step {k + 1}); refine the "
-                        "mesh (mesh.elements, mesh.grading) or check the loads"
-                    )
+                    message = stall_message(k)
                     break
                 continue
             state = result.state

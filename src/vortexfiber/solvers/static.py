@@ -17,7 +17,7 @@ from vortexfiber.errors import InputError, SolverError
 from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import quat_conj, quat_exp, quat_log, quat_mul
-from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm
+from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
 from vortexfiber.solvers.status import IncrementRecord, Status
 
 __all__ = ["StaticSettings", "StaticSolution", "solve_static"]
@@ -162,17 +162,9 @@ def solve_static(
         settings = StaticSettings(**{**settings.__dict__, "increments": increments})
     model.check()
     rod = model.rod
-    length = rod.length
-    ei = float(np.max(rod.ck[:, 1:]))
-    base_force = ei / length**2
-    # round-off level of the residual: strains carry ~eps absolute error, times the stiffness
-    floor = (
-        256
-        * np.finfo(float).eps
-        * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
-    )
-    held = np.flatnonzero(model.fixed[:, :3].any(axis=1))
-    anchor = int(held[0]) if held.size == 1 and settings.geometric_update else -1
+    scales = solve_scales(model, settings.geometric_update)
+    length, base_force, floor = scales.length, scales.base_force, scales.floor
+    anchor = scales.anchor
     t0 = time.perf_counter()
 
     lam = 0.0

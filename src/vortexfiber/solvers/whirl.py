@@ -38,8 +38,13 @@ from vortexfiber.problem import Model
 from vortexfiber.rod.assembly import update_state_geometric
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.solvers.linalg import BandLU
-from vortexfiber.solvers.newton import scaled_norm
-from vortexfiber.solvers.pseudo import PseudoTransientSettings, _Damper, next_damping
+from vortexfiber.solvers.newton import scaled_norm, solve_scales
+from vortexfiber.solvers.pseudo import (
+    PseudoTransientSettings,
+    _Damper,
+    next_damping,
+    stall_message,
+)
 from vortexfiber.solvers.static import StaticSolution
 from vortexfiber.solvers.status import IncrementRecord, Status
 
@@ -189,14 +194,8 @@ def solve_whirl(
     if drag not in model.loads:
         raise SolverError("solve_whirl: the drag load must be one of the model's loads")
     rod = model.rod
-    length = rod.length
-    ei = float(np.max(rod.ck[:, 1:]))
-    base_force = ei / length**2
-    floor = (
-        256
-        * np.finfo(float).eps
-        * max(float(np.max(rod.cg)), float(np.max(rod.ck / rod.lengths[:, None])) / length)
-    )
+    scales = solve_scales(model, True)
+    length, base_force, floor = scales.length, scales.base_force, scales.floor
     state = model.impose(initial.copy() if initial is not None else rod.reference_state(), 1.0)
     omega = initial_whirl_rate(drag, state.positions) if omega0 is None else float(omega0)
     drag.frame_rotation = omega
@@ -254,11 +253,7 @@ def solve_whirl(
             if not res_step.converged:
                 c *= 4.0
                 if c > 1e8 * c0:
-                    message = (
-                        "pseudo-transient continuation stalled: Newton failed even with a "
-                        f"regularisation 1e8 times the initial one (step {k + 1}); refine the "
-                        "mesh (mesh.elements, mesh.grading) or check the loads"
-                    )
+                    message = stall_message(k)
                     break
                 continue
             motion = float(np.max(np.abs(res_step.state.positions - state.positions))) / length
