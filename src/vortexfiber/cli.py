@@ -1,7 +1,14 @@
-"""Command line: ``vortexfiber validate`` (and, as they land, run, presets, report, sweep).
+"""Command line: ``vortexfiber run``, ``presets`` and ``validate`` (report and sweep to come).
 
 Errors that a user can cause print one message and exit with code 2 (bad input) or 1 (a solve
 that failed); no traceback.
+
+::
+
+    vortexfiber run [SCENARIO.toml | --preset NAME] [-o OUT] [--set KEY=VALUE ...] [--quiet]
+    vortexfiber presets                 # names and descriptions, the default marked
+    vortexfiber presets show [NAME]     # the complete TOML of a preset
+    vortexfiber validate [CASE ...]     # the published benchmark cases
 """
 
 from __future__ import annotations
@@ -10,6 +17,7 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 from vortexfiber import __version__
 from vortexfiber.errors import VortexfiberError
@@ -46,6 +54,62 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from vortexfiber.config import (
+        DEFAULT_PRESET,
+        apply_overrides,
+        load_preset,
+        load_scenario,
+        preset_names,
+    )
+    from vortexfiber.errors import ConfigError
+    from vortexfiber.run import run
+
+    overrides = list(args.set or [])
+    if args.scenario is not None and args.preset is not None:
+        raise ConfigError("give a scenario file or --preset NAME, not both")
+    if args.scenario is not None:
+        path = Path(args.scenario)
+        if not path.exists() and path.suffix.lower() != ".toml" and args.scenario in preset_names():
+            raise ConfigError(
+                f"scenario file '{path}' not found; to run the preset of that name use "
+                f"--preset {args.scenario}"
+            )
+        # load_scenario makes a relative airflow.file absolute against the file's folder; a
+        # relative airflow.file given with --set stays relative to the working directory
+        # (docs/scenario.md), so no base_dir is passed on.
+        scenario = load_scenario(path, overrides)
+    else:
+        name = args.preset if args.preset is not None else DEFAULT_PRESET
+        scenario = load_preset(name)
+        if overrides:
+            scenario = apply_overrides(scenario, overrides)
+    # The bar only on a terminal: in a log file tqdm's carriage returns are noise.
+    progress = not args.quiet and sys.stderr.isatty()
+    outputs = run(scenario, args.out, progress=progress, echo=None if args.quiet else print)
+    if args.quiet:
+        print(f"{outputs.run.solution.status}: {len(outputs.files)} files in {outputs.folder}")
+    return 0
+
+
+def _cmd_presets(args: argparse.Namespace) -> int:
+    from vortexfiber.config import DEFAULT_PRESET, dumps_toml, list_presets, load_preset
+
+    if args.action == "show":
+        print(dumps_toml(load_preset(args.name or DEFAULT_PRESET)), end="")
+        return 0
+    rows = list_presets()
+    width = max(len(name) for name, _ in rows)
+    for name, description in rows:
+        mark = "*" if name == DEFAULT_PRESET else " "
+        print(f"{mark} {name:<{width}}  {description}")
+    print(
+        "\n* the default (vortexfiber run without a scenario file); "
+        "'vortexfiber presets show NAME' prints a preset's complete TOML"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="vortexfiber",
@@ -56,6 +120,44 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="run the published benchmark cases and print a table")
     v.add_argument("case", nargs="*", help="cases to run (default: all)")
     v.set_defaults(func=_cmd_validate)
+
+    r = sub.add_parser(
+        "run",
+        help="solve a scenario and write result.nc, VTK files, a figure and summary.json",
+        description="Solve a scenario (default: the default preset) and write its results into "
+        "OUT: result.nc, fiber.pvd with fiber_NNNN.vtp, trajectory.png and summary.json. "
+        "Nothing is written when the scenario is wrong or the solve fails.",
+    )
+    r.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO.toml",
+        help="scenario file (default: the default preset; see 'vortexfiber presets')",
+    )
+    r.add_argument("--preset", metavar="NAME", help="run a shipped preset instead of a file")
+    r.add_argument(
+        "-o", "--out", default="out", metavar="OUT", help="output folder (default: ./out)"
+    )
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a setting, e.g. --set mesh.elements=80 (repeatable)",
+    )
+    r.add_argument(
+        "-q", "--quiet", action="store_true", help="no progress bar and a one-line summary"
+    )
+    r.set_defaults(func=_cmd_run)
+
+    pr = sub.add_parser(
+        "presets",
+        help="list the shipped scenarios; 'presets show NAME' prints one as TOML",
+    )
+    pr.set_defaults(func=_cmd_presets, action=None, name=None)
+    pr_sub = pr.add_subparsers(dest="action", metavar="ACTION")
+    show = pr_sub.add_parser("show", help="print the complete TOML of a preset")
+    show.add_argument("name", nargs="?", metavar="NAME", help="preset (default: the default)")
     return p
 
 

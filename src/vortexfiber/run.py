@@ -1,0 +1,600 @@
+"""The run pipeline: solve a scenario and write its result files into one output folder.
+
+:func:`run` is what ``vortexfiber run`` calls. It solves the scenario
+(:func:`vortexfiber.scenario.solve_scenario`) and writes into ``out``:
+
+``result.nc``
+    The self-describing dataset of :func:`vortexfiber.results.build_dataset`: node positions,
+    quaternions, drag and contact forces and gaps at every stored pseudo-time step of the
+    continuation, the per-step solver history, the scenario (complete TOML) and the key numbers
+    (whirl rate, penetration, wrap metrics) as global attributes.
+``fiber.pvd``, ``fiber_NNNN.vtp``
+    The same steps for ParaView (point data ``contact_force_N``, ``drag_force_N``, ``gap_m``,
+    ``arc_length_m``); only with ``output.vtk = true``.
+``trajectory.png``
+    The final fibre on the spindle (:func:`vortexfiber.plotting.plot_trajectory`); only with
+    ``output.figures = true``.
+``summary.json``
+    Status, wrap angles against the paper's, turns, whirl rate, penetration against its bound,
+    solver effort, versions and the file list. Written last: a folder with a ``summary.json``
+    holds one complete run.
+
+Nothing half-written ever looks complete: the solve runs before anything is written (a bad
+scenario or a failed solve leaves ``out`` as it was, and does not create it), all files are
+written into a hidden ``out/.partial-<random>`` folder and moved into place only when every one
+of them succeeded, and the partial folder is removed on any error. Files of an earlier run under
+this run's names are replaced; files of an earlier run that this run does not write (step files
+beyond this run's count, a figure that this run does not draw) are removed, so that the folder
+holds one run; other files in ``out`` are left alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import re
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vortexfiber.analysis import PAPER_WRAP_ANGLES_DEG, WrapMetrics
+from vortexfiber.config import Scenario, dumps_toml
+from vortexfiber.errors import InputError, VortexfiberError
+from vortexfiber.scenario import ScenarioRun, solve_scenario
+
+__all__ = [
+    "FIGURE_NAME",
+    "PVD_NAME",
+    "RESULT_NAME",
+    "SUMMARY_NAME",
+    "RunOutputs",
+    "format_summary",
+    "run",
+]
+
+RESULT_NAME = "result.nc"
+PVD_NAME = "fiber.pvd"
+FIGURE_NAME = "trajectory.png"
+SUMMARY_NAME = "summary.json"
+
+# Step files of the VTK series: fiber_0000.vtp, ... (write_vtk_series names them so).
+_VTP_PATTERN = re.compile(r"^fiber_\d{4,}\.vtp$")
+
+_RPM_PER_RAD_S = 30.0 / math.pi
+
+# Packages whose versions decide the numbers in the files.
+_VERSIONED = ("vortexfiber", "numpy", "scipy", "numba", "xarray", "netCDF4", "matplotlib")
+
+
+@dataclass
+class RunOutputs:
+    """What :func:`run` wrote, and the solved scenario.
+
+    Attributes
+    ----------
+    folder : pathlib.Path
+        The output folder ``out``.
+    result : pathlib.Path
+        ``result.nc``.
+    summary : pathlib.Path
+        ``summary.json``.
+    vtk_collection : pathlib.Path or None
+        ``fiber.pvd`` (None with ``output.vtk = false``).
+    vtk_steps : list of pathlib.Path
+        The ``fiber_NNNN.vtp`` step files, in step order (empty without VTK).
+    figure : pathlib.Path or None
+        ``trajectory.png`` (None with ``output.figures = false``).
+    run : ScenarioRun
+        The solution, loads and metrics.
+    summary_data : dict
+        The content of ``summary.json``.
+    """
+
+    folder: Path
+    result: Path
+    summary: Path
+    vtk_collection: Path | None
+    vtk_steps: list[Path]
+    figure: Path | None
+    run: ScenarioRun
+    summary_data: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def files(self) -> list[Path]:
+        """Every file written, result first and summary last."""
+        out = [self.result]
+        if self.vtk_collection is not None:
+            out += [*self.vtk_steps, self.vtk_collection]
+        if self.figure is not None:
+            out.append(self.figure)
+        out.append(self.summary)
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# Small helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _finite_or_none(x: float | None) -> float | None:
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _json_safe(obj: Any) -> Any:
+    """``obj`` with numpy scalars made plain and non-finite floats made None (JSON null)."""
+    if isinstance(obj, dict):
+        return {str(k): _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in _VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _references(scenario: Scenario, wrap: WrapMetrics) -> list[float | None]:
+    """The paper's wrap angle per cone section (sec. 3.3), for the paper's spindle only."""
+    if scenario.spindle.profile:
+        return [None] * wrap.n_sections
+    refs: list[float | None] = [float(a) for a in PAPER_WRAP_ANGLES_DEG]
+    return (refs + [None] * wrap.n_sections)[: wrap.n_sections]
+
+
+def _is_pseudo(scenario: Scenario) -> bool:
+    """Whether the static solve marches in pseudo-time (whirl frame, or pseudo-transient)."""
+    return scenario.solver.frame == "whirl" or scenario.solver.continuation == "pseudo-transient"
+
+
+def _check_out(out: Path) -> None:
+    """Fail early (before a solve of half a minute) if ``out`` cannot become a folder."""
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output folder {out} exists and is not a folder; choose another -o")
+    probe = out
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and (not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK)):
+        raise InputError(f"cannot create output folder {out}: {probe} is not a writable folder")
+
+
+# --------------------------------------------------------------------------------------------
+# The numbers of a run
+# --------------------------------------------------------------------------------------------
+
+
+def _wrap_summary(scenario: Scenario, wrap: WrapMetrics) -> dict[str, Any]:
+    """:meth:`WrapMetrics.as_dict` without the per-segment arrays, with the paper's angles."""
+    d = wrap.as_dict()
+    d.pop("segments", None)
+    for sec, ref in zip(d["sections"], _references(scenario, wrap), strict=True):
+        sec["paper_wrap_angle_deg"] = ref
+        sec["label"] = wrap.section_label(int(sec["section"]))
+    return d
+
+
+def _solver_effort(res: ScenarioRun) -> dict[str, Any]:
+    hist = res.solution.history
+    return {
+        "increments": len(hist),
+        "converged_increments": sum(1 for h in hist if h.converged),
+        "newton_iterations": int(sum(h.iterations for h in hist)),
+        "stored_steps": int(res.solution.positions.shape[0]),
+    }
+
+
+def _summary_data(
+    scenario: Scenario, res: ScenarioRun, files: list[str], write_time: float
+) -> dict[str, Any]:
+    p = res.problem
+    omega = res.omega
+    effort = _solver_effort(res)
+    return {
+        "status": str(res.solution.status),
+        "message": res.solution.message,
+        "scenario": scenario.name,
+        "description": scenario.description,
+        "method": res.method,
+        "frame": scenario.solver.frame,
+        "elements": scenario.mesh.elements,
+        "fibre": {
+            "diameter_m": p.fibre.diameter,
+            "free_length_m": p.free_length,
+            "bending_stiffness_N_m2": p.fibre.EI,
+        },
+        "wrap": _wrap_summary(scenario, res.wrap),
+        "wrap_angle_deg": [_finite_or_none(a) for a in res.wrap.wrap_angle_deg],
+        "paper_wrap_angle_deg": _references(scenario, res.wrap),
+        "turns": _cone_turns(res.wrap),
+        "turns_note": "turns about +z (counter-clockwise positive, head to tail) of the fibre "
+        "on the cone surface; turns_whole_fibre also counts the bore and the free tail",
+        "turns_whole_fibre": _finite_or_none(res.wrap.total_turns),
+        "helix": _helix_hand(res.wrap) or None,
+        "whirl_rate_rad_s": _finite_or_none(omega),
+        "whirl_rate_rpm": _finite_or_none(None if omega is None else omega * _RPM_PER_RAD_S),
+        "max_penetration_m": res.max_penetration,
+        "allowed_penetration_m": p.allowed_penetration,
+        "penetration_within_bound": bool(res.max_penetration <= p.allowed_penetration),
+        "penalty_stiffness": res.penalty_stiffness,
+        **effort,
+        "wall_time_s": res.wall_time,
+        "write_time_s": write_time,
+        "versions": _versions(),
+        "files": files,
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# Text: the printed summary and the figure's box
+# --------------------------------------------------------------------------------------------
+
+
+def _cone_turns(wrap: WrapMetrics) -> float:
+    """Turns about the axis of the fibre lying on the cone sections (on the surface)."""
+    return float(np.sum(wrap.section_turns))
+
+
+def _helix_hand(wrap: WrapMetrics) -> str:
+    """The handedness of the fibre's helix on the cone, "Z" or "S" ("" without a turn).
+
+    From the signs of its axial advance and its turns, so independent of the node order.
+    """
+    turns = _cone_turns(wrap)
+    advance = sum(
+        float(lead) * float(t)
+        for lead, t in zip(wrap.section_lead, wrap.section_turns, strict=True)
+        if math.isfinite(lead)
+    )
+    if abs(turns) < 1e-6 or advance == 0.0:
+        return ""
+    # Z: right-handed, the azimuth grows with z (the convention of WrapMetrics.section_lead).
+    return "Z" if advance * turns > 0 else "S"
+
+
+def _frame_words(scenario: Scenario) -> str:
+    return "steady-whirl frame" if scenario.solver.frame == "whirl" else "laboratory frame"
+
+
+def format_summary(scenario: Scenario, res: ScenarioRun, folder: Path | None = None) -> list[str]:
+    """The lines :func:`run` prints: wrap angles against the paper, turns, whirl, penetration,
+    solver effort, wall time and (with ``folder``) where the files are."""
+    w = res.wrap
+    p = res.problem
+    refs = _references(scenario, w)
+    lines = [
+        f"{scenario.name or 'scenario'}: {res.solution.status} ({_frame_words(scenario)}, "
+        f"{1e3 * p.free_length:.1f} mm of free fibre in {scenario.mesh.elements} elements)"
+    ]
+    lines.append("  wrap angle between fibre and cone generatrix (paper sec. 3.3):")
+    labels = [w.section_label(k) for k in range(w.n_sections)]
+    width = max((len(s) for s in labels), default=0)
+    for k, label in enumerate(labels):
+        ref = refs[k]
+        if int(w.segment_count[k]) == 0:
+            ref_txt = f"  (paper {ref:.1f} deg)" if ref is not None else ""
+            lines.append(f"    {label:<{width}}  no fibre on the surface{ref_txt}")
+            continue
+        angle = float(w.wrap_angle_deg[k])
+        ref_txt = f"paper {ref:4.1f} ({angle - ref:+.1f})" if ref is not None else "no reference"
+        lines.append(
+            f"    {label:<{width}}  {angle:5.1f} +- {float(w.wrap_angle_std_deg[k]):4.1f} deg  "
+            f"{ref_txt}   {1e3 * float(w.wrapped_length[k]):4.1f} mm of fibre, "
+            f"{abs(float(w.section_turns[k])):.2f} turns"
+        )
+    turns = _cone_turns(w)
+    hand = _helix_hand(w)
+    sense = "counter-clockwise" if turns > 0 else "clockwise"
+    lines.append(
+        f"  turns around the spindle: {abs(turns):.2f} on the cone"
+        + (f", an {hand} helix ({sense} about +z from head to tail)" if hand else "")
+    )
+    lines.append(
+        f"  fibre on the spindle surface: {1e3 * float(np.sum(w.wrapped_length)):.1f} mm of the "
+        f"{1e3 * w.fibre_length:.1f} mm free length"
+    )
+    if res.omega is not None:
+        lines.append(
+            f"  whirl rate: {res.omega:.4g} rad/s ({res.omega * _RPM_PER_RAD_S:,.0f} rpm), "
+            "the fibre's steady rotation with the vortex"
+        )
+    else:
+        lines.append("  whirl rate: none (laboratory frame: the fibre is at rest)")
+    bound = p.allowed_penetration
+    ok = "within" if res.max_penetration <= bound else "EXCEEDS"
+    lines.append(
+        f"  largest penetration into the spindle: {1e6 * res.max_penetration:.2g} um, {ok} the "
+        f"bound {1e6 * bound:.2g} um ({scenario.contact.penetration_fraction:g} fibre diameter)"
+    )
+    eff = _solver_effort(res)
+    kind = "pseudo-time steps" if _is_pseudo(scenario) else "load increments"
+    lines.append(
+        f"  solver: {eff['increments']} {kind} ({eff['converged_increments']} converged), "
+        f"{eff['newton_iterations']} Newton iterations; wall time {res.wall_time:.1f} s"
+    )
+    if folder is not None:
+        lines.append(f"  files in {folder}: {', '.join(_file_groups(scenario, eff))}")
+    return lines
+
+
+def _file_groups(scenario: Scenario, effort: dict[str, Any]) -> list[str]:
+    groups = [RESULT_NAME]
+    if scenario.output.vtk:
+        n = effort["stored_steps"] if scenario.output.every_increment else 1
+        groups.append(f"{PVD_NAME} (+{n} .vtp)")
+    if scenario.output.figures:
+        groups.append(FIGURE_NAME)
+    groups.append(SUMMARY_NAME)
+    return groups
+
+
+def _figure_text(scenario: Scenario, res: ScenarioRun) -> str:
+    w = res.wrap
+    refs = _references(scenario, w)
+    lines = ["wrap angle to the generatrix:"]
+    for k in range(w.n_sections):
+        ref = refs[k]
+        ref_txt = f" (paper {ref:.1f})" if ref is not None else ""
+        if int(w.segment_count[k]) == 0:
+            lines.append(f" cone {k + 1}: not on the surface{ref_txt}")
+        else:
+            lines.append(f" cone {k + 1}: {float(w.wrap_angle_deg[k]):5.1f} deg{ref_txt}")
+    hand = _helix_hand(w)
+    lines.append(f"turns on the cone: {abs(_cone_turns(w)):.2f}" + (f" ({hand})" if hand else ""))
+    if res.omega is not None:
+        lines.append(f"whirl: {res.omega:.4g} rad/s ({res.omega * _RPM_PER_RAD_S:,.0f} rpm)")
+    lines.append(
+        f"penetration: {1e6 * res.max_penetration:.2g} um "
+        f"(bound {1e6 * res.problem.allowed_penetration:.2g} um)"
+    )
+    lines.append(f"{res.solution.status!s}, {scenario.mesh.elements} elements")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------------
+# The files
+# --------------------------------------------------------------------------------------------
+
+
+def _history(res: ScenarioRun) -> dict[str, np.ndarray]:
+    hist = res.solution.history
+    return {
+        "load_factor": np.array([h.load_factor for h in hist], dtype=np.float64),
+        "step": np.array([h.step for h in hist], dtype=np.float64),
+        "iterations": np.array([h.iterations for h in hist], dtype=np.int64),
+        "final_residual": np.array(
+            [h.residuals[-1] if h.residuals else np.nan for h in hist], dtype=np.float64
+        ),
+        "converged": np.array([h.converged for h in hist], dtype=bool),
+    }
+
+
+def _write_result(path: Path, scenario: Scenario, res: ScenarioRun, keep: np.ndarray) -> None:
+    from vortexfiber.results import build_dataset, write_netcdf
+
+    sol = res.solution
+    pseudo = _is_pseudo(scenario)
+    history_attrs: dict[str, dict[str, str]] = {}
+    if pseudo:
+        history_attrs["step"] = {
+            "units": "m2 N-1",
+            "long_name": "pseudo-time step 1/c of the viscous regularisation (inf: the final "
+            "unregularised Newton solve)",
+        }
+        history_attrs["load_factor"] = {"long_name": "load factor (1: the full load throughout)"}
+    omega = res.omega
+    attrs: dict[str, Any] = {
+        "title": f"vortexfiber: {scenario.name or 'scenario'}, free-end fibre on the spindle",
+        "scenario_name": scenario.name,
+        "frame": scenario.solver.frame,
+        "omega_rad_s": float("nan") if omega is None else float(omega),
+        "whirl_rpm": float("nan") if omega is None else float(omega) * _RPM_PER_RAD_S,
+        "max_penetration_m": float(res.max_penetration),
+        "allowed_penetration_m": float(res.problem.allowed_penetration),
+        "method": res.method,
+        "wall_time_s": float(res.wall_time),
+        "elements": int(scenario.mesh.elements),
+        "penalty_stiffness": float(res.penalty_stiffness),
+        "wrap_metrics": _wrap_summary(scenario, res.wrap),
+        "step_coordinate": (
+            "step: index of the stored state; the states are pseudo-time steps of the "
+            "pseudo-transient continuation (over-damped march at full load from the tail laid "
+            "back over the spindle), at most 200 of them evenly chosen, the last being the "
+            "static equilibrium; load_factor is 1 throughout"
+            if pseudo
+            else "step: index of the stored state; the states are converged load increments "
+            "of the load stepping, load_factor the load factor reached, the last one the "
+            "static equilibrium"
+        ),
+        "history_coordinate": "increment: every attempted step of the solve, also cut ones",
+    }
+    ds = build_dataset(
+        positions=sol.positions[keep],
+        quaternions=sol.quaternions[keep],
+        load_factors=sol.load_factors[keep],
+        arc_length=res.problem.model.rod.arc_length,
+        drag_force=res.drag_force[keep],
+        contact_force=res.contact_force[keep],
+        gap=res.gap[keep],
+        status=str(sol.status),
+        message=sol.message,
+        scenario_toml=dumps_toml(scenario),
+        history=_history(res),
+        history_attrs=history_attrs,
+        attrs=attrs,
+    )
+    if pseudo:
+        ds["step"].attrs["long_name"] = "stored pseudo-time step of the continuation"
+    ds["gap"].attrs["long_name"] = (
+        "gap between the fibre surface and the spindle surface (< 0: penetration)"
+    )
+    write_netcdf(ds, path)
+
+
+def _write_vtk(pvd: Path, res: ScenarioRun, keep: np.ndarray) -> list[Path]:
+    from vortexfiber.results import write_vtk_series
+
+    pos = res.solution.positions[keep]
+    s, n = pos.shape[:2]
+    arc = np.broadcast_to(res.problem.model.rod.arc_length, (s, n))
+    point_data = {
+        "contact_force_N": res.contact_force[keep],
+        "drag_force_N": res.drag_force[keep],
+        "gap_m": res.gap[keep],
+        "arc_length_m": arc,
+    }
+    written = write_vtk_series(pvd, pos, point_data, np.arange(s, dtype=np.float64))
+    return written[:-1]
+
+
+def _write_figure(path: Path, scenario: Scenario, res: ScenarioRun) -> None:
+    from vortexfiber.plotting import plot_trajectory
+
+    title = f"{scenario.name or 'scenario'}: free-end fibre on the spindle"
+    if scenario.description:
+        title += f"\n{scenario.description}"
+    plot_trajectory(
+        res.solution.positions[-1],
+        res.problem.spindle.profile_polyline(),
+        title=title,
+        path=path,
+        extra_text=_figure_text(scenario, res),
+    )
+
+
+def _publish(partial: Path, out: Path, names: list[str]) -> None:
+    """Move the finished files into ``out`` (data first, ``summary.json`` last) and remove
+    files of an earlier run that this run did not write."""
+    # An earlier run's summary goes first: while the files are being replaced, no summary
+    # vouches for a mixture of two runs.
+    (out / SUMMARY_NAME).unlink(missing_ok=True)
+    for name in names:
+        os.replace(partial / name, out / name)
+    written = set(names)
+    for entry in out.iterdir():
+        name = entry.name
+        ours = name in (RESULT_NAME, PVD_NAME, FIGURE_NAME, SUMMARY_NAME) or bool(
+            _VTP_PATTERN.match(name)
+        )
+        if ours and name not in written and entry.is_file():
+            entry.unlink(missing_ok=True)
+
+
+# --------------------------------------------------------------------------------------------
+# The pipeline
+# --------------------------------------------------------------------------------------------
+
+
+def run(
+    scenario: Scenario,
+    out: str | os.PathLike[str],
+    *,
+    base_dir: str | os.PathLike[str] | None = None,
+    progress: bool = True,
+    echo: Callable[[str], object] | None = print,
+) -> RunOutputs:
+    """Solve ``scenario`` and write its result files into the folder ``out``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (``solver.mode = "static"``; dynamic is not available yet).
+    out : path-like
+        Output folder; created (with its parents) when missing, only after the solve succeeded.
+    base_dir : path-like, optional
+        Folder against which a relative ``airflow.file`` is resolved (None: the working
+        directory). :func:`vortexfiber.config.load_scenario` already makes the paths in a
+        scenario file absolute against the file's folder.
+    progress : bool
+        Show the solver's progress bar (tqdm, on stderr).
+    echo : callable or None
+        Called with each line of the printed summary (default :func:`print`); None prints
+        nothing.
+
+    Returns
+    -------
+    RunOutputs
+        The paths written and the solved :class:`~vortexfiber.scenario.ScenarioRun`.
+
+    Raises
+    ------
+    ConfigError
+        A scenario that cannot be solved as given (exit code 2 on the command line).
+    InputError
+        An output folder that cannot be created (checked before the solve).
+    VortexfiberError
+        Writing failed (for example a full disk); nothing is published.
+    SolverError
+        A solve that did not converge (exit code 1); nothing is written.
+    """
+    out_dir = Path(out)
+    _check_out(out_dir)
+    res = solve_scenario(
+        scenario, base_dir=None if base_dir is None else Path(base_dir), progress=progress
+    )
+
+    t0 = time.perf_counter()
+    n_steps = res.solution.positions.shape[0]
+    keep = np.arange(n_steps) if scenario.output.every_increment else np.array([n_steps - 1])
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create output folder {out_dir}: {exc.strerror}") from None
+    partial = Path(tempfile.mkdtemp(prefix=".partial-", dir=out_dir))
+    try:
+        names = [RESULT_NAME]
+        _write_result(partial / RESULT_NAME, scenario, res, keep)
+        vtp_names: list[str] = []
+        if scenario.output.vtk:
+            vtp_names = [p.name for p in _write_vtk(partial / PVD_NAME, res, keep)]
+            names += [*vtp_names, PVD_NAME]
+        if scenario.output.figures:
+            _write_figure(partial / FIGURE_NAME, scenario, res)
+            names.append(FIGURE_NAME)
+        names.append(SUMMARY_NAME)
+        data = _json_safe(_summary_data(scenario, res, names, time.perf_counter() - t0))
+        text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+        (partial / SUMMARY_NAME).write_text(text, encoding="utf-8")
+        _publish(partial, out_dir, names)
+    except OSError as exc:
+        # Not bad input (disk full, permissions changed under us): exit code 1.
+        raise VortexfiberError(f"cannot write the results into {out_dir}: {exc}") from None
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
+
+    outputs = RunOutputs(
+        folder=out_dir,
+        result=out_dir / RESULT_NAME,
+        summary=out_dir / SUMMARY_NAME,
+        vtk_collection=out_dir / PVD_NAME if scenario.output.vtk else None,
+        vtk_steps=[out_dir / n for n in vtp_names],
+        figure=out_dir / FIGURE_NAME if scenario.output.figures else None,
+        run=res,
+        summary_data=data,
+    )
+    if echo is not None:
+        for line in format_summary(scenario, res, out_dir):
+            echo(line)
+    return outputs

@@ -1,0 +1,317 @@
+"""``vortexfiber run`` and ``vortexfiber presets``: bad input, exit codes, atomic output.
+
+Every bad input must give one message that names the key or the file, exit code 2 (1 for a
+solve that failed), no traceback, and leave no result file behind. The pipeline tests reuse one
+quick solve (10 elements, tolerance 1e-4: a few seconds) in place of the solver, so that the
+file handling is tested without the half-minute default run (tests/examples covers that).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import vortexfiber.run as vf_run
+from vortexfiber.cli import main
+from vortexfiber.config import (
+    DEFAULT_PRESET,
+    apply_overrides,
+    load_preset,
+    loads_scenario,
+    preset_names,
+)
+from vortexfiber.scenario import ScenarioRun, solve_scenario
+
+RESULT_FILES = ("result.nc", "fiber.pvd", "trajectory.png", "summary.json")
+
+# A scenario that converges in a few seconds: coarse mesh, loose tolerance.
+QUICK = ["mesh.elements=10", "solver.tolerance=1e-4"]
+
+
+def _left_behind(out: Path) -> list[str]:
+    """Files (also hidden partial folders) in ``out``; [] when it does not exist."""
+    return sorted(p.name for p in out.iterdir()) if out.exists() else []
+
+
+def _run_main(capsys: pytest.CaptureFixture[str], args: list[str]) -> tuple[int, str, str]:
+    rc = main(args)
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+# ------------------------------------------------------------------------------ bad input
+
+
+BAD_OVERRIDES = [
+    pytest.param(["fiber.lenght=0.03"], ["unknown key 'fiber.lenght'", "'fiber.length'"],
+                 id="unknown-key"),
+    pytest.param(["fiber.length=-1"], ["fiber.length", "(0, 0.2]"], id="out-of-range"),
+    pytest.param(["mesh.elements=abc"], ["mesh.elements", "integer"], id="wrong-type"),
+    pytest.param(["fiber.length=0.015"], ["fiber.length = 0.015", "nozzle.nip_to_spindle"],
+                 id="fibre-too-short"),
+    pytest.param(["airflow.model=grid", "airflow.file=nope.nc"], ["airflow.file", "nope.nc",
+                 "not found"], id="missing-airflow-file"),
+    pytest.param(["airflow.model=grid"], ["airflow.file", "grid"], id="grid-without-file"),
+    pytest.param(["solver.mode=dynamic"], ["solver.mode", "static"], id="dynamic-mode"),
+    pytest.param(["fiber.length"], ["KEY=VALUE"], id="no-equals-sign"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("overrides", "words"), BAD_OVERRIDES)
+def test_bad_override_exit_2(capsys, tmp_path, overrides, words) -> None:
+    out = tmp_path / "out"
+    args = ["run", "-o", str(out)]
+    for o in overrides:
+        args += ["--set", o]
+    rc, stdout, stderr = _run_main(capsys, args)
+    assert rc == 2
+    assert stderr.startswith("vortexfiber: error: ")
+    assert stderr.count("\n") == 1  # one message
+    for w in words:
+        assert w in stderr
+    assert "Traceback" not in stderr
+    assert stdout == ""
+    assert _left_behind(out) == []
+
+
+def test_missing_scenario_file(capsys, tmp_path) -> None:
+    out = tmp_path / "out"
+    missing = tmp_path / "nope.toml"
+    rc, _, stderr = _run_main(capsys, ["run", str(missing), "-o", str(out)])
+    assert rc == 2
+    assert f"scenario file '{missing}' not found" in stderr
+    assert _left_behind(out) == []
+
+
+def test_preset_name_as_file_gets_hint(capsys, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    rc, _, stderr = _run_main(capsys, ["run", "mvs-viscose-14.5tex"])
+    assert rc == 2
+    assert "--preset mvs-viscose-14.5tex" in stderr
+    assert _left_behind(tmp_path / "out") == []
+
+
+def test_broken_toml_names_file_and_line(capsys, tmp_path) -> None:
+    out = tmp_path / "out"
+    bad = tmp_path / "broken.toml"
+    bad.write_text('name = "x"\n[fiber]\nlength = = 0.03\n', encoding="utf-8")
+    rc, _, stderr = _run_main(capsys, ["run", str(bad), "-o", str(out)])
+    assert rc == 2
+    assert str(bad) in stderr and "invalid TOML" in stderr and "line 3" in stderr
+    assert "Traceback" not in stderr
+    assert _left_behind(out) == []
+
+
+def test_unknown_key_in_file(capsys, tmp_path) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text("[mesh]\nelement = 40\n", encoding="utf-8")
+    rc, _, stderr = _run_main(capsys, ["run", str(path), "-o", str(tmp_path / "out")])
+    assert rc == 2
+    assert "unknown key 'mesh.element'; did you mean 'mesh.elements'?" in stderr
+
+
+def test_relative_airflow_file_resolves_against_scenario_folder(capsys, tmp_path) -> None:
+    folder = tmp_path / "case"
+    folder.mkdir()
+    path = folder / "grid.toml"
+    path.write_text('[airflow]\nmodel = "grid"\nfile = "flow.nc"\n', encoding="utf-8")
+    rc, _, stderr = _run_main(capsys, ["run", str(path), "-o", str(tmp_path / "out")])
+    assert rc == 2
+    assert str(folder.resolve() / "flow.nc") in stderr
+    assert _left_behind(tmp_path / "out") == []
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["run", "--preset", "nope"], ["presets", "show", "nope"]],
+    ids=["run", "presets-show"],
+)
+def test_unknown_preset(capsys, tmp_path, args) -> None:
+    out = tmp_path / "out"
+    rc, _, stderr = _run_main(capsys, [*args, *(["-o", str(out)] if args[0] == "run" else [])])
+    assert rc == 2
+    assert "unknown preset 'nope'" in stderr
+    for name in preset_names():
+        assert name in stderr
+    assert _left_behind(out) == []
+
+
+def test_file_and_preset_together(capsys, tmp_path) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text("", encoding="utf-8")
+    rc, _, stderr = _run_main(capsys, ["run", str(path), "--preset", DEFAULT_PRESET])
+    assert rc == 2
+    assert "not both" in stderr
+
+
+def test_output_path_is_a_file(capsys, tmp_path) -> None:
+    target = tmp_path / "taken"
+    target.write_text("keep me", encoding="utf-8")
+    rc, _, stderr = _run_main(capsys, ["run", "-o", str(target), "--set", *QUICK[:1]])
+    assert rc == 2
+    assert str(target) in stderr and "not a folder" in stderr
+    assert target.read_text(encoding="utf-8") == "keep me"
+
+
+def test_solver_failure_exit_1_and_nothing_written(capsys, tmp_path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("unrelated", encoding="utf-8")
+    args = ["run", "-o", str(out), "--quiet"]
+    args += ["--set", "solver.increments=5", "--set", "solver.max_increments=5"]
+    rc, stdout, stderr = _run_main(capsys, args)
+    assert rc == 1
+    assert "no steady whirl found in 5 pseudo-time steps" in stderr
+    assert "solver.max_increments" in stderr
+    assert "Traceback" not in stderr
+    assert stdout == ""
+    assert _left_behind(out) == ["notes.txt"]
+
+
+SUBPROCESS_CASES = [
+    pytest.param(["--set", "fiber.lenght=0.03"], "did you mean 'fiber.length'", id="unknown-key"),
+    pytest.param(
+        ["--set", "airflow.model=grid", "--set", "airflow.file=nope.nc"],
+        "airflow.file = 'nope.nc': file not found",
+        id="missing-airflow-file",
+    ),
+    pytest.param(["--set", "fiber.length=0.015"], "fiber.length = 0.015 m", id="fibre-too-short"),
+]
+
+
+@pytest.mark.parametrize(("extra", "message"), SUBPROCESS_CASES)
+def test_subprocess_bad_input(tmp_path, extra, message) -> None:
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "vortexfiber.cli", "run", "-o", str(out), *extra],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert proc.stdout == ""
+    assert _left_behind(out) == []
+    assert _left_behind(tmp_path) == []  # nor ./out, nor anything else in the cwd
+
+
+# ------------------------------------------------------------------------------ presets
+
+
+def test_presets_lists_names_and_marks_default(capsys) -> None:
+    rc, stdout, _ = _run_main(capsys, ["presets"])
+    assert rc == 0
+    names = preset_names()
+    rows = [line for line in stdout.splitlines() if line[2:].split(" ")[0] in names]
+    assert len(rows) == len(names) == 2
+    for name in preset_names():
+        (row,) = [r for r in rows if r[2:].split()[0] == name]
+        assert row.startswith("* " if name == DEFAULT_PRESET else "  ")
+        assert load_preset(name).description in row
+
+
+@pytest.mark.parametrize("name", [*preset_names(), None])
+def test_presets_show_round_trips(capsys, name) -> None:
+    rc, stdout, _ = _run_main(capsys, ["presets", "show", *([name] if name else [])])
+    assert rc == 0
+    assert loads_scenario(stdout) == load_preset(name or DEFAULT_PRESET)
+    assert "[solver]" in stdout and "# modulus_gpa = (unset)" in stdout  # complete
+
+
+# ------------------------------------------------------------------------------ the pipeline
+
+
+@pytest.fixture(scope="module")
+def quick_run() -> tuple[object, ScenarioRun]:
+    scenario = apply_overrides(load_preset(), QUICK)
+    res = solve_scenario(scenario)
+    assert str(res.solution.status) == "converged"
+    return scenario, res
+
+
+@pytest.fixture
+def fake_solve(monkeypatch, quick_run):
+    """Make vortexfiber.run use the stored quick solve instead of solving again."""
+    _, res = quick_run
+    monkeypatch.setattr(vf_run, "solve_scenario", lambda *a, **k: res)
+    return res
+
+
+def test_run_writes_files_and_summary(tmp_path, quick_run, fake_solve) -> None:
+    scenario, res = quick_run
+    lines: list[str] = []
+    out = tmp_path / "a" / "b"  # parents are created too
+    outputs = vf_run.run(scenario, out, progress=False, echo=lines.append)
+    n_steps = res.solution.positions.shape[0]
+    assert len(outputs.vtk_steps) == n_steps
+    assert [p.name for p in outputs.files] == json.loads(outputs.summary.read_text())["files"]
+    assert sorted(_left_behind(out)) == sorted(p.name for p in outputs.files)
+    assert all(p.is_file() for p in outputs.files)
+    text = "\n".join(lines)
+    assert "paper 53.5" in text and "paper 59.3" in text
+    assert "turns around the spindle" in text and "rpm" in text
+    assert "Newton iterations" in text and str(out) in text
+    assert f"{res.wrap.wrap_angle_deg[0]:5.1f}" in lines[2]
+
+
+def test_failed_write_leaves_nothing(tmp_path, monkeypatch, capsys, fake_solve) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("unrelated", encoding="utf-8")
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(vf_run, "_write_figure", broken)
+    rc = main(["run", "-o", str(out), "--quiet"])
+    assert rc == 1
+    assert "No space left on device" in capsys.readouterr().err
+    # result.nc and the VTK files were written before the figure failed: none is published
+    assert _left_behind(out) == ["notes.txt"]
+
+
+def test_interrupt_while_writing_leaves_nothing(tmp_path, monkeypatch, fake_solve) -> None:
+    out = tmp_path / "out"
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(vf_run, "_write_vtk", interrupted)
+    assert main(["run", "-o", str(out), "--quiet"]) == 130
+    assert _left_behind(out) == []
+
+
+def test_rerun_replaces_own_files_only(tmp_path, quick_run, fake_solve, capsys) -> None:
+    scenario, res = quick_run
+    out = tmp_path / "out"
+    vf_run.run(scenario, out, progress=False, echo=None)
+    (out / "notes.txt").write_text("unrelated", encoding="utf-8")
+    n_first = len(list(out.glob("fiber_*.vtp")))
+    assert n_first == res.solution.positions.shape[0] > 1
+    # final state only and no figure: the earlier step files and figure must go
+    rc = main(
+        ["run", "-o", str(out), "--quiet", "--set", "output.every_increment=false",
+         "--set", "output.figures=false"]
+    )  # fmt: skip
+    assert rc == 0
+    assert capsys.readouterr().out.strip() == f"converged: 4 files in {out}"
+    assert sorted(_left_behind(out)) == [
+        "fiber.pvd", "fiber_0000.vtp", "notes.txt", "result.nc", "summary.json",
+    ]  # fmt: skip
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["files"] == ["result.nc", "fiber_0000.vtp", "fiber.pvd", "summary.json"]
+    assert (out / "notes.txt").read_text(encoding="utf-8") == "unrelated"
+
+
+def test_no_partial_folder_left_after_success(tmp_path, quick_run, fake_solve) -> None:
+    scenario, _ = quick_run
+    vf_run.run(scenario, tmp_path, progress=False, echo=None)
+    assert not [p for p in os.listdir(tmp_path) if p.startswith(".")]
