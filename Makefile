@@ -25,7 +25,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	@touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/vortexfiber validate
+	$(BIN)/vortexfiber run -o $(OUT)
 
 test: $(STAMP) lint typecheck
 	$(BIN)/python -m pytest -q

@@ -16,6 +16,27 @@ from vortexfiber.solvers.status import Status
 
 __version__ = "0.1.0"
 
+# the scenario layer (configuration, the vortex-spinning problem, the run pipeline) loads on
+# first use, so that `import vortexfiber` for the rod core stays light
+_LAZY = {
+    "load_preset": "vortexfiber.config",
+    "load_scenario": "vortexfiber.config",
+    "apply_overrides": "vortexfiber.config",
+    "list_presets": "vortexfiber.config",
+    "Scenario": "vortexfiber.config",
+    "solve_scenario": "vortexfiber.scenario",
+    "run": "vortexfiber.run",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'vortexfiber' has no attribute {name!r}")
+
+
 __all__ = [
     "ConfigError",
     "InputError",
@@ -24,6 +45,7 @@ __all__ = [
     "NewtonSettings",
     "Rod",
     "RodState",
+    "Scenario",
     "Section",
     "SolverError",
     "StaticSettings",
@@ -31,6 +53,12 @@ __all__ = [
     "Status",
     "VortexfiberError",
     "__version__",
+    "apply_overrides",
     "arc_nodes",
+    "list_presets",
+    "load_preset",
+    "load_scenario",
+    "run",
+    "solve_scenario",
     "solve_static",
 ]

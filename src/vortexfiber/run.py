@@ -108,6 +108,12 @@ class RunOutputs:
     run: ScenarioRun
     summary_data: dict[str, Any] = field(default_factory=dict)
 
+    def dataset(self):  # -> xarray.Dataset
+        """The written ``result.nc`` as an in-memory :class:`xarray.Dataset`."""
+        from vortexfiber.results import read_result
+
+        return read_result(self.result)
+
     @property
     def files(self) -> list[Path]:
         """Every file written, result first and summary last."""

@@ -165,7 +165,7 @@ def _make_flow(s: Scenario, spindle: SolidOfRevolution, base: Path | None) -> Fl
     if not path.is_absolute() and base is not None:
         path = base / path
     if not path.is_file():
-        raise ConfigError(f"airflow.file = {a.file!r}: file not found ({path})")
+        raise ConfigError(f"airflow.file = {a.file!r}: file not found ({path.resolve()})")
     return make_flow("grid", file=str(path))
 
 
@@ -354,7 +354,10 @@ def _solve_once(p: ScenarioProblem, initial: RodState, omega0: float | None, pro
     settings = StaticSettings(
         increments=s.increments, max_increments=s.max_increments, newton=newton
     )
-    return solve_static(p.model, initial=initial, settings=settings, progress=progress), None
+    # load stepping starts from an equilibrium: the unloaded straight fibre (at load factor 0
+    # the laid-back shape is not one)
+    start = None if initial is p.initial else initial
+    return solve_static(p.model, initial=start, settings=settings, progress=progress), None
 
 
 def solve_scenario(
@@ -383,6 +386,11 @@ def solve_scenario(
         sol2.load_factors = np.concatenate([sol.load_factors, sol2.load_factors[1:]])
         sol = sol2
         rounds += 1
+    if rounds > 1:
+        sol.message = (
+            f"{sol.message}; penalty stiffness raised {rounds - 1} time(s) to meet the "
+            f"penetration bound, {len(sol.history)} pseudo-time steps in all"
+        )
     steps = _output_steps(len(sol.positions), 200)
     rod = p.model.rod
     drag_f, contact_f, gaps = [], [], []

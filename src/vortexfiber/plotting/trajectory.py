@@ -300,13 +300,23 @@ def plot_trajectory(
     ax_side.scatter([z[-1]], [x[-1]], **tail_kw)
     # True scale (the wrap angles read right): the x range (vertical) is left free for
     # matplotlib to widen until it fits the panel; fixed limits would be overridden.
-    ax_side.update_datalim([(z_lo, -1.12 * r_top), (z_hi, 1.12 * r_top)])
-    ax_side.set_ymargin(0.0)
-    ax_side.autoscale(enable=True, axis="y", tight=True)
-    ax_side.set_aspect("equal", adjustable="datalim")
+    # When the fibre reaches further from the axis than a true-scale panel shows, the panel
+    # keeps the whole fibre and says that x is not to scale.
+    box = ax_side.get_position()
+    fw, fh = fig.get_size_inches()
+    allowed = 0.5 * (z_hi - z_lo) * (box.height * fh) / max(box.width * fw, 1e-9)
+    x_reach = max(float(np.max(np.abs(x))), 1.12 * r_top)
+    true_scale = x_reach <= allowed
+    if true_scale:
+        ax_side.update_datalim([(z_lo, -1.12 * r_top), (z_hi, 1.12 * r_top)])
+        ax_side.set_ymargin(0.0)
+        ax_side.autoscale(enable=True, axis="y", tight=True)
+        ax_side.set_aspect("equal", adjustable="datalim")
+    else:
+        ax_side.set_ylim(-1.06 * x_reach, 1.06 * x_reach)
     ax_side.set_ylabel("x (mm)")
     ax_side.set_title(
-        "side view from +y, true scale"
+        ("side view from +y, true scale" if true_scale else "side view from +y, x not to scale")
         + (" (faded: fibre behind the spindle)" if zs is not None else ""),
         loc="left",
         fontsize=10,
@@ -465,6 +475,15 @@ def _hidden(
 
 
 def _turns(x: npt.NDArray[np.float64], y: npt.NDArray[np.float64]) -> float:
-    """Net turns of the fibre about +z (unwrapped azimuth change / 2 pi)."""
-    theta = np.unwrap(np.arctan2(y, x))
-    return float((theta[-1] - theta[0]) / (2.0 * np.pi))
+    """Net turns of the fibre about +z: the sum of the azimuth steps between consecutive
+    nodes, skipping nodes on the axis (where the azimuth is undefined); the same count as
+    :func:`vortexfiber.analysis.wrap_metrics`."""
+    r = np.hypot(x, y)
+    scale = float(np.max(r)) if len(r) else 0.0
+    keep = r > 1e-9 * max(scale, 1e-300)
+    xs, ys = x[keep], y[keep]
+    if len(xs) < 2:
+        return 0.0
+    cross = xs[:-1] * ys[1:] - ys[:-1] * xs[1:]
+    dot = xs[:-1] * xs[1:] + ys[:-1] * ys[1:]
+    return float(np.sum(np.arctan2(cross, dot)) / (2.0 * np.pi))
