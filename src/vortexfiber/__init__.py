@@ -6,6 +6,9 @@ by elastic thin-rod elements, loads lumped at the nodes, statics by stepwise loa
 iteration.
 """
 
+import os
+from typing import TYPE_CHECKING, Any
+
 from vortexfiber.errors import ConfigError, InputError, ModelError, SolverError, VortexfiberError
 from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import Rod, RodState, arc_nodes
@@ -16,6 +19,10 @@ from vortexfiber.solvers.status import Status
 
 __version__ = "0.1.0"
 
+if TYPE_CHECKING:
+    from vortexfiber.config import Scenario
+    from vortexfiber.run import RunOutputs
+
 # the scenario layer (configuration, the vortex-spinning problem, the run pipeline) loads on
 # first use, so that `import vortexfiber` for the rod core stays light
 _LAZY = {
@@ -25,8 +32,14 @@ _LAZY = {
     "list_presets": "vortexfiber.config",
     "Scenario": "vortexfiber.config",
     "solve_scenario": "vortexfiber.scenario",
-    "run": "vortexfiber.run",
 }
+
+
+def run_scenario(scenario: Scenario, out: str | os.PathLike[str], **kwargs: Any) -> RunOutputs:
+    """Solve a scenario and write its outputs: :func:`vortexfiber.run.run`."""
+    from vortexfiber.run import run
+
+    return run(scenario, out, **kwargs)
 
 
 def __getattr__(name: str):
@@ -58,7 +71,7 @@ __all__ = [
     "list_presets",
     "load_preset",
     "load_scenario",
-    "run",
+    "run_scenario",
     "solve_scenario",
     "solve_static",
 ]
