@@ -6,6 +6,8 @@ by elastic thin-rod elements, loads lumped at the nodes, statics by stepwise loa
 iteration.
 """
 
+from __future__ import annotations
+
 import os
 from typing import TYPE_CHECKING, Any
 
