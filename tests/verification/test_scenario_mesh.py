@@ -1,9 +1,9 @@
 """Mesh study of the default scenario: the wrapped fibre does not depend on the element count.
 
 Acceptance of the scenario issue: the wrap angles change by less than 0.5 deg when the element
-count doubles. Cone 2 holds only a few segments in contact at the default settings (the tail
-lifts off past the cone break), so its angle is checked only where at least 10 segments lie on
-it at both resolutions.
+count doubles, from the default 400 elements to 800. Cone 2 holds little fibre in contact (the
+tail lifts off past the cone break: 9 and 19 segments, about 0.8 mm), which is why the default
+mesh is this fine; at 150 -> 300 elements its angle still moves by 0.8 deg.
 """
 
 from __future__ import annotations
@@ -18,21 +18,19 @@ from vortexfiber.scenario import solve_scenario
 @pytest.fixture(scope="module")
 def runs():
     out = {}
-    for n in (150, 300):
+    for n in (400, 800):
         out[n] = solve_scenario(apply_overrides(load_preset(), [f"mesh.elements={n}"]))
     return out
 
 
 def test_wrap_angles_converge_with_the_mesh(runs) -> None:
-    a, b = runs[150], runs[300]
+    a, b = runs[400], runs[800]
     assert a.solution.converged and b.solution.converged
     ang_a, ang_b = a.wrap.wrap_angle_deg, b.wrap.wrap_angle_deg
-    print("wrap angles 150 el.:", ang_a, a.wrap.segment_count)
-    print("wrap angles 300 el.:", ang_b, b.wrap.segment_count)
-    assert abs(ang_a[0] - ang_b[0]) < 0.5
-    for k in range(1, len(ang_a)):
-        if min(a.wrap.segment_count[k], b.wrap.segment_count[k] // 2) >= 10:
-            assert abs(ang_a[k] - ang_b[k]) < 0.5
+    print("wrap angles 400 el.:", ang_a, a.wrap.segment_count)
+    print("wrap angles 800 el.:", ang_b, b.wrap.segment_count)
+    assert np.all(a.wrap.segment_count >= 5)  # both cone sections hold wrapped fibre
+    np.testing.assert_array_less(np.abs(ang_a - ang_b), 0.5)
     # the whirl rate and the winding are mesh independent too
     assert a.omega == pytest.approx(b.omega, rel=1e-3)
     assert a.wrap.total_turns == pytest.approx(b.wrap.total_turns, abs=0.01)
