@@ -1,4 +1,4 @@
-"""Command line: ``vortexfiber run``, ``presets`` and ``validate`` (report and sweep to come).
+"""Command line: ``vortexfiber run``, ``sweep``, ``presets`` and ``validate`` (report to come).
 
 Errors that a user can cause print one message and exit with code 2 (bad input) or 1 (a solve
 that failed); no traceback.
@@ -6,6 +6,7 @@ that failed); no traceback.
 ::
 
     vortexfiber run [SCENARIO.toml | --preset NAME] [-o OUT] [--set KEY=VALUE ...] [--quiet]
+    vortexfiber sweep SWEEP.toml [-o OUT] [--workers N | --dask ADDRESS | --dask local]
     vortexfiber presets                 # names and descriptions, the default marked
     vortexfiber presets show [NAME]     # the complete TOML of a preset
     vortexfiber validate [CASE ...]     # the published benchmark cases
@@ -92,6 +93,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from vortexfiber.errors import InputError
+    from vortexfiber.sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.dask not in (None, "local"):
+        raise InputError("--workers applies to the local pool or --dask local, not a scheduler")
+    spec = load_sweep(args.sweep)
+    out = args.out if args.out is not None else "out-sweep"
+    result = run_sweep(
+        spec,
+        out,
+        workers=args.workers,
+        dask=args.dask,
+        retry_failed=args.retry_failed,
+        progress=None,
+        plots=not args.no_plots,
+        echo=print,
+    )
+    print(f"index: {result.index}; dataset: {result.dataset}; {len(result.plots)} plots")
+    return 1 if result.outcome.failed else 0
+
+
 def _cmd_presets(args: argparse.Namespace) -> int:
     from vortexfiber.config import DEFAULT_PRESET, dumps_toml, list_presets, load_preset
 
@@ -149,6 +172,37 @@ def build_parser() -> argparse.ArgumentParser:
         "-q", "--quiet", action="store_true", help="no progress bar and a one-line summary"
     )
     r.set_defaults(func=_cmd_run)
+
+    sw = sub.add_parser(
+        "sweep",
+        help="run a parameter study from a sweep file (resumable, in parallel)",
+        description="Expand a sweep file into cases, run those not done yet (each into "
+        "OUT/cases/<case_id>, as 'vortexfiber run' would), and rebuild OUT/index.csv, "
+        "OUT/sweep.nc and OUT/plots. Rerunning after an interruption runs only the rest.",
+    )
+    sw.add_argument("sweep", metavar="SWEEP.toml", help="sweep file (see examples/sweeps)")
+    sw.add_argument(
+        "-o", "--out", default=None, metavar="OUT", help="output folder (default: ./out-sweep)"
+    )
+    sw.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes of the local pool (default: the CPU count); with --dask local "
+        "the local cluster's workers",
+    )
+    sw.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        default=None,
+        help="run on a dask.distributed scheduler at ADDRESS, or 'local' for a new local cluster",
+    )
+    sw.add_argument(
+        "--retry-failed", action="store_true", help="run the cases that failed before again"
+    )
+    sw.add_argument("--no-plots", action="store_true", help="do not write OUT/plots")
+    sw.set_defaults(func=_cmd_sweep)
 
     pr = sub.add_parser(
         "presets",

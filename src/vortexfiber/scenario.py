@@ -32,6 +32,7 @@ from vortexfiber.analysis import WrapMetrics, wrap_metrics
 from vortexfiber.config import FibreProperties, Scenario
 from vortexfiber.errors import ConfigError
 from vortexfiber.flow.base import FlowField
+from vortexfiber.flow.nozzle import swirl_from_nozzle
 from vortexfiber.flow.registry import make_flow
 from vortexfiber.geometry import SolidOfRevolution, paper_spindle
 from vortexfiber.loads.aero import AirDrag
@@ -137,14 +138,22 @@ def _make_flow(s: Scenario, spindle: SolidOfRevolution, base: Path | None) -> Fl
         return make_flow("uniform", velocity=tuple(a.uniform_velocity), **air)
     if a.model == "swirl":
         w = a.swirl
+        peak, axial = w.peak_tangential_velocity, w.axial_velocity
+        if w.from_nozzle:
+            peak, axial = swirl_from_nozzle(
+                s.nozzle.pressure_mpa,
+                s.nozzle.jet_angle_deg,
+                swirl_efficiency=w.jet_swirl_efficiency,
+                axial_efficiency=w.jet_axial_efficiency,
+            )
         return make_flow(
             "swirl",
             profile=w.profile,
-            peak_tangential_velocity=w.peak_tangential_velocity,
+            peak_tangential_velocity=peak,
             core_radius=w.core_radius,
             vatistas_n=w.vatistas_n,
             swirl_direction=w.swirl_direction,
-            axial_velocity=w.axial_velocity,
+            axial_velocity=axial,
             radial_velocity=w.radial_velocity,
             swirl_decay_length=w.swirl_decay_length,
             jet_plane_z=s.nozzle.jet_plane_z,

@@ -83,7 +83,7 @@ def _everything_set() -> Scenario:
 
 def test_every_key_has_unit_description_and_valid_default():
     keys = schema_keys()
-    assert len(keys) == len(set(keys)) == 68
+    assert len(keys) == len(set(keys)) == 71
     for key in keys:
         spec = field_spec(key)
         assert spec is not None
@@ -93,6 +93,7 @@ def test_every_key_has_unit_description_and_valid_default():
             assert spec.unit or key.endswith(
                 (
                     "ratio",
+                    "efficiency",
                     "fraction",
                     "coefficient",
                     "draft",

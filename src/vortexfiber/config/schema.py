@@ -762,6 +762,29 @@ class SwirlConfig(_Section):
         ge=-500.0,
         le=500.0,
     )
+    from_nozzle: bool = _flag(
+        False,
+        "Derive peak_tangential_velocity and axial_velocity from nozzle.pressure_mpa and "
+        "nozzle.jet_angle_deg (isentropic jet speed split by the jet angle, times "
+        "jet_swirl_efficiency and jet_axial_efficiency; vortexfiber.flow.nozzle); the two "
+        "velocity keys are then ignored.",
+    )
+    jet_swirl_efficiency: float = _number(
+        0.324,
+        "",
+        "Peak chamber swirl over the jets' tangential speed (with from_nozzle); the default "
+        "makes 0.55 MPa and 70 deg give 150 m/s (a calibration, not a measurement).",
+        gt=0.0,
+        le=1.0,
+    )
+    jet_axial_efficiency: float = _number(
+        0.356,
+        "",
+        "Chamber axial speed over the jets' axial speed (with from_nozzle); the default makes "
+        "0.55 MPa and 70 deg give 60 m/s.",
+        gt=0.0,
+        le=2.0,
+    )
     swirl_decay_length: float = _number(
         0.02,
         "m",

@@ -1,0 +1,70 @@
+"""The example sweeps: quick.toml runs end to end; the others expand into valid cases.
+
+quick.toml is a 2 x 2 grid (fineness 1.2 / 1.33 dtex, peak swirl 130 / 150 m/s) on the quick
+mesh; every case must converge, and the faster swirl must whirl the fibre faster and wrap it
+at a larger angle on the second cone (the trend of the full-mesh runs).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+import xarray as xr
+
+from vortexfiber.cli import main
+from vortexfiber.sweep import expand, load_sweep
+
+SWEEPS = Path(__file__).resolve().parents[2] / "examples" / "sweeps"
+
+pytestmark = pytest.mark.slow
+
+
+def test_quick_sweep_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    rc = main(["sweep", str(SWEEPS / "quick.toml"), "-o", str(out), "--workers", "2"])
+    text = capsys.readouterr().out
+    assert rc == 0
+    assert "4 done, 0 failed, 0 skipped (already done)" in text
+    with (out / "index.csv").open(encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and all(r["status"] == "converged" for r in rows)
+    by = {
+        (
+            float(r["fiber.linear_density_dtex"]),
+            float(r["airflow.swirl.peak_tangential_velocity"]),
+        ): r
+        for r in rows
+    }
+    for dtex in (1.2, 1.33):
+        slow, fast = by[(dtex, 130.0)], by[(dtex, 150.0)]
+        assert float(fast["whirl_rate_rad_s"]) > float(slow["whirl_rate_rad_s"]) > 0
+        assert float(fast["wrap_angle_cone2_deg"]) > float(slow["wrap_angle_cone2_deg"])
+    with xr.open_dataset(out / "sweep.nc") as ds:
+        assert ds.sizes["case"] == 4
+    plots = sorted(p.name for p in (out / "plots").glob("*.png"))
+    assert "turns_vs_fiber.linear_density_dtex.png" in plots
+    assert "whirl_rate_rad_s_map.png" in plots
+    # A second run finds everything done.
+    assert main(["sweep", str(SWEEPS / "quick.toml"), "-o", str(out)]) == 0
+    assert "0 done, 0 failed, 4 skipped (already done)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "name, n",
+    [
+        ("fiber-fineness", 5),
+        ("spindle-cone-angle", 6),
+        ("swirl-strength", 12),
+        ("nozzle-pressure", 5),
+        ("jet-angle", 5),
+    ],
+)
+def test_example_sweeps_expand(name: str, n: int) -> None:
+    cases = expand(load_sweep(SWEEPS / f"{name}.toml"))
+    assert len(cases) == n
+    # a nozzle sweep only makes sense when the swirl is derived from the nozzle
+    for c in cases:
+        if any(k.startswith("nozzle.") for k in c.overrides):
+            assert c.scenario.airflow.swirl.from_nozzle
