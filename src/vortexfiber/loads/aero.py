@@ -71,6 +71,28 @@ class AirDrag:
         xa, xb = x[:-1], x[1:]
         return xa[:, None, :] + _GAUSS_XI[None, :, None] * (xb - xa)[:, None, :]
 
+    def relative_velocity(
+        self, x: np.ndarray, velocities: np.ndarray | None, time: float, gradient: bool
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Air velocity relative to the fibre at the Gauss points, (ne * 2, 3), and (when
+        asked) its gradient in the fibre frame, (ne * 2, 3, 3)."""
+        ne = len(x) - 1
+        pts = self.quadrature_points(x).reshape(-1, 3)
+        if gradient:
+            u, grad = self.flow.velocity_and_gradient(pts, time)
+        else:
+            u, grad = self.flow.velocity(pts, time), None
+        om = self.frame_rotation
+        if om != 0.0:
+            u = u - om * _ez_cross(pts)
+            if grad is not None:
+                grad = grad - om * _EZX[None, :, :]
+        if velocities is not None:
+            va, vb = velocities[:-1], velocities[1:]
+            v = va[:, None, :] + _GAUSS_XI[None, :, None] * (vb - va)[:, None, :]
+            u = u - v.reshape(ne * 2, 3)
+        return u, grad
+
     def evaluate(
         self,
         rod: Rod,
@@ -85,16 +107,9 @@ class AirDrag:
         ne = len(x) - 1
         e = x[1:] - x[:-1]  # (ne, 3)
         le = np.linalg.norm(e, axis=1)
-        pts = self.quadrature_points(x).reshape(-1, 3)
         flow = self.flow
-        u, grad = flow.velocity_and_gradient(pts, t)
-        w = u.reshape(ne, 2, 3)
-        om = self.frame_rotation
-        if om != 0.0:
-            w = w - om * _ez_cross(pts).reshape(ne, 2, 3)
-        if velocities is not None:
-            va, vb = velocities[:-1], velocities[1:]
-            w = w - (va[:, None, :] + _GAUSS_XI[None, :, None] * (vb - va)[:, None, :])
+        wflat, grad = self.relative_velocity(x, velocities, t, tangent)
+        w = wflat.reshape(ne, 2, 3)
         ee = np.repeat(e, 2, axis=0)
         f, df_dw, df_de = drag_per_length_jacobian(
             w.reshape(-1, 3),
@@ -117,14 +132,13 @@ class AirDrag:
         info = {
             "drag_total": float(np.sum(np.linalg.norm(fa + fb, axis=1))),
             "max_drag_per_length": float(np.max(np.linalg.norm(f, axis=2))) if ne else 0.0,
-            "max_air_speed": float(np.max(np.linalg.norm(u, axis=1))) if ne else 0.0,
+            "max_relative_air_speed": float(np.max(np.linalg.norm(wflat, axis=1))) if ne else 0.0,
         }
         self.last_info = info
         jac = None
         if tangent:
+            assert grad is not None
             g = grad.reshape(ne, 2, 3, 3)
-            if om != 0.0:
-                g = g - om * _EZX[None, None, :, :]
             dfw = df_dw.reshape(ne, 2, 3, 3) * scale
             dfe = df_de.reshape(ne, 2, 3, 3) * scale
             unit = e / le[:, None]
@@ -148,7 +162,7 @@ class AirDrag:
         e = x[1:] - x[:-1]
         le = np.linalg.norm(e, axis=1)
         pts = self.quadrature_points(x).reshape(-1, 3)
-        u = self.flow.velocity(pts, self.time) - self.frame_rotation * _ez_cross(pts)
+        u, _ = self.relative_velocity(x, None, self.time, False)
         _, df_dw, _ = drag_per_length_jacobian(
             u,
             np.repeat(e, 2, axis=0),
@@ -164,41 +178,3 @@ class AirDrag:
         out[:-1, :3] += np.einsum("eg,egk->ek", wq * (1.0 - _GAUSS_XI)[None, :], dfd)
         out[1:, :3] += np.einsum("eg,egk->ek", wq * _GAUSS_XI[None, :], dfd)
         return out
-
-    def velocity_jacobian(
-        self,
-        rod: Rod,
-        state: RodState,
-        velocities: np.ndarray,
-        load_factor: float = 1.0,
-        time: float | None = None,
-    ) -> np.ndarray:
-        """d F / d v (ne, 12, 12), the aerodynamic damping used by the dynamic integrators."""
-        t = self.time if time is None else time
-        x = state.positions
-        ne = len(x) - 1
-        e = x[1:] - x[:-1]
-        le = np.linalg.norm(e, axis=1)
-        pts = self.quadrature_points(x).reshape(-1, 3)
-        u = self.flow.velocity(pts, t).reshape(ne, 2, 3)
-        va, vb = velocities[:-1], velocities[1:]
-        w = u - (va[:, None, :] + _GAUSS_XI[None, :, None] * (vb - va)[:, None, :])
-        _, df_dw, _ = drag_per_length_jacobian(
-            w.reshape(-1, 3),
-            np.repeat(e, 2, axis=0),
-            self.diameter,
-            self.flow.density,
-            self.flow.viscosity,
-            self.model,
-        )
-        scale = load_factor if self.scale_with_load else 1.0
-        dfw = df_dw.reshape(ne, 2, 3, 3) * scale
-        wq = _GAUSS_W[None, :] * le[:, None]
-        na, nb = 1.0 - _GAUSS_XI, _GAUSS_XI
-        jac = np.zeros((ne, 12, 12))
-        for i, ni in enumerate((na, nb)):
-            for j, nj in enumerate((na, nb)):
-                jac[:, 6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = -np.einsum(
-                    "eg,egkl->ekl", wq * (ni * nj)[None, :], dfw
-                )
-        return jac
