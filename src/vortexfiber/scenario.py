@@ -127,7 +127,10 @@ def _make_spindle(s: Scenario) -> SolidOfRevolution:
         prof = np.array(sp.profile, dtype=float)
         return SolidOfRevolution(prof, 0.5 * sp.bore_diameter, sp.tip_edge_radius)
     return paper_spindle(
-        sp.reading, bore_diameter=sp.bore_diameter, tip_edge_radius=sp.tip_edge_radius
+        sp.reading,
+        bore_diameter=sp.bore_diameter,
+        tip_edge_radius=sp.tip_edge_radius,
+        cone_angles_deg=(float(sp.cone_angles_deg[0]), float(sp.cone_angles_deg[1])),
     )
 
 

@@ -55,7 +55,7 @@ def test_quick_sweep_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     "name, n",
     [
         ("fiber-fineness", 5),
-        ("spindle-cone-angle", 6),
+        ("spindle-cone-angle", 5),
         ("swirl-strength", 12),
         ("nozzle-pressure", 5),
         ("jet-angle", 5),

@@ -556,6 +556,16 @@ class SpindleConfig(_Section):
             "sec. 2. Ignored when spindle.profile is given.",
         ),
     )
+    cone_angles_deg: tuple[float, ...] = _floats(
+        (20.0, 60.0),
+        "deg",
+        'The paper\'s "inclination angles" of the two conical sections (0 < H <= 5.25 mm and '
+        "5.25 <= H < 11.15 mm), read according to spindle.reading. Ignored when "
+        "spindle.profile is given.",
+        length=2,
+        gt=0.0,
+        le=170.0,
+    )
     bore_diameter: float = _number(
         1.1e-3,
         "m",
