@@ -403,6 +403,7 @@ def solve_scenario(
             f"{sol.message}; penalty stiffness raised {rounds - 1} time(s) to meet the "
             f"penetration bound, {len(sol.history)} pseudo-time steps in all"
         )
+    sol.wall_time = time.perf_counter() - t0  # the whole solve, all penalty rounds
     steps = _output_steps(len(sol.positions), 200)
     rod = p.model.rod
     drag_f, contact_f, gaps = [], [], []
