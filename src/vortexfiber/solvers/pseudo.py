@@ -163,7 +163,7 @@ def solve_pseudo_transient(
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=settings.max_steps, desc="pseudo-time steps", unit="step")
+        bar = tqdm(desc="pseudo-time steps", unit="step", leave=False)
     last_res = res
     try:
         for k in range(settings.max_steps):

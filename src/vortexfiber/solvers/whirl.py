@@ -223,7 +223,8 @@ def solve_whirl(
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=settings.max_steps, desc="pseudo-time steps", unit="step", leave=False)
+        # the step count is open-ended (it ends when the residual is met): count, rate, residual
+        bar = tqdm(desc="steady whirl, pseudo-time steps", unit="step", leave=False)
     newton_it = settings.newton.max_iterations
     try:
         for k in range(settings.max_steps):
