@@ -132,12 +132,6 @@ def quat_rotate(q, v):
 
 
 @njit(cache=True, inline="always")
-def quat_rotate_inv(q, v):
-    """``R(q)^T v``."""
-    return quat_rotate(quat_conj(q), v)
-
-
-@njit(cache=True, inline="always")
 def quat_to_matrix(q):
     """Rotation matrix (3, 3) of a unit quaternion; columns are the directors d1, d2, d3."""
     w, x, y, z = q[0], q[1], q[2], q[3]
