@@ -172,10 +172,11 @@ def test_preset_file_is_complete(name):
             walk(v, key) if isinstance(v, dict) else written.add(key)
 
     walk(data)
-    # Only fiber.modulus_gpa is unset in the presets (specific modulus given); it is listed
-    # as a commented-out line.
-    assert set(schema_keys()) - written == {"fiber.modulus_gpa"}
-    assert "# modulus_gpa = (unset" in text
+    # Density and modulus are unset in the presets (taken from fiber.material, so that
+    # --set fiber.material=polyester changes them); they are listed as commented-out lines.
+    unset = {"fiber.modulus_gpa", "fiber.specific_modulus_n_per_tex", "fiber.density"}
+    assert set(schema_keys()) - written == unset
+    assert "# modulus_gpa = (unset" in text and "# density = (unset" in text
 
 
 def test_round_trip_every_value_kind_exactly(tmp_path):
@@ -290,7 +291,7 @@ def test_override_value_types():
 
 
 def test_override_unset_and_order():
-    s = load_preset()  # sets specific_modulus_n_per_tex = 6.5
+    s = apply_overrides(load_preset(), ["fiber.specific_modulus_n_per_tex=6.5"])
     with pytest.raises(ConfigError, match="both set"):
         apply_overrides(s, ["fiber.modulus_gpa=9.9"])
     t = apply_overrides(s, ["fiber.specific_modulus_n_per_tex=", "fiber.modulus_gpa=9.9"])

@@ -63,7 +63,7 @@ class Section:
     inextensible: bool = False
     torsion_free: bool = False
     constraint_factor: float = 1e4
-    torsion_regularisation: float = 1e-6
+    torsion_regularisation: float = 1e-3
 
     def __post_init__(self) -> None:
         _positive("EA", self.EA)

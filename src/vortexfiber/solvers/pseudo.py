@@ -26,6 +26,7 @@ from vortexfiber.errors import InputError, SolverError
 from vortexfiber.loads.base import LoadTerms
 from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import RodState
+from vortexfiber.rod.rotations import jl_inv_coefficient, quat_conj, quat_log, quat_mul
 from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
 from vortexfiber.solvers.static import StaticSolution
 from vortexfiber.solvers.status import IncrementRecord, Status
@@ -103,14 +104,30 @@ def next_damping(
 
 
 class _Damper:
-    """The regularising drag ``-c l (x - x_prev)`` as a load with its node Jacobian."""
+    """The regularising drag as a load with its exact node Jacobian.
+
+    Translations: ``-c l (x - x_prev)``. With ``rotational`` also the rotations:
+    ``-c l^3 / 12 psi`` with the rotation ``psi = log(q q_prev^-1)`` since the last step (the
+    rotational damping of a segment of length l under the same drag per length),
+    ``d psi / d theta = J_l^{-1}(psi)``. The solvers switch it on for torsion-free rods, whose
+    twist is otherwise held by nothing but a regularising stiffness; elsewhere it is off,
+    because it changes the path of the march (and a wrapped fibre has more than one steady
+    state).
+    """
 
     name = "pseudo-transient damping"
 
-    def __init__(self, seg: np.ndarray) -> None:
+    def __init__(self, seg: np.ndarray, rotational: bool = False) -> None:
         self.seg = seg
         self.c = 0.0
         self.prev = np.zeros((len(seg), 3))
+        self.prev_q: np.ndarray | None = None
+        self.rotational = rotational
+
+    def set_previous(self, state: RodState) -> None:
+        self.prev = state.positions.copy()
+        if self.rotational:
+            self.prev_q = state.quaternions.copy()
 
     def terms(self, state: RodState) -> LoadTerms:
         n = len(self.seg)
@@ -118,6 +135,17 @@ class _Damper:
         force[:, :3] = -(self.c * self.seg)[:, None] * (state.positions - self.prev)
         jac = np.zeros((n, 6, 6))
         jac[:, 0, 0] = jac[:, 1, 1] = jac[:, 2, 2] = -self.c * self.seg
+        if self.prev_q is not None:
+            cr = self.c * self.seg**3 / 12.0
+            for i in range(n):
+                psi = quat_log(quat_mul(state.quaternions[i], quat_conj(self.prev_q[i])))
+                force[i, 3:] = -cr[i] * psi
+                z = float(psi @ psi)
+                a, _ = jl_inv_coefficient(z)
+                skew = np.array(
+                    [[0.0, -psi[2], psi[1]], [psi[2], 0.0, -psi[0]], [-psi[1], psi[0], 0.0]]
+                )
+                jac[i, 3:, 3:] = -cr[i] * (np.eye(3) - 0.5 * skew + a * skew @ skew)
         return LoadTerms(force=force, node_jacobian=jac)
 
 
@@ -136,7 +164,7 @@ def solve_pseudo_transient(
     scales = solve_scales(model, True)
     length, base_force, floor = scales.length, scales.base_force, scales.floor
     anchor = scales.anchor
-    damper = _Damper(rod.segment_lengths())
+    damper = _Damper(rod.segment_lengths(), rotational=rod.section.torsion_free)
     state = model.impose(initial.copy() if initial is not None else rod.reference_state(), 1.0)
 
     def true_residual(s: RodState) -> tuple[float, float]:
@@ -168,7 +196,7 @@ def solve_pseudo_transient(
     try:
         for k in range(settings.max_steps):
             damper.c = c
-            damper.prev = state.positions.copy()
+            damper.set_previous(state)
 
             def residual(s: RodState, tangent: bool):
                 r, ab, _ = model.residual(s, 1.0, tangent, extra=(damper.terms(s),))

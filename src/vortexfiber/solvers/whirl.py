@@ -207,7 +207,7 @@ def solve_whirl(
     radius = max(float(np.max(np.hypot(state.positions[:, 0], state.positions[:, 1]))), 1e-6)
     torque_ref = ref * radius
     tol = max(settings.newton.tolerance, floor / ref)
-    damper = _Damper(rod.segment_lengths())
+    damper = _Damper(rod.segment_lengths(), rotational=rod.section.torsion_free)
     c0 = (
         settings.initial_damping
         if settings.initial_damping is not None
@@ -229,7 +229,7 @@ def solve_whirl(
     try:
         for k in range(settings.max_steps):
             damper.c = c
-            damper.prev = state.positions.copy()
+            damper.set_previous(state)
             res_step = _bordered_newton(
                 model,
                 drag,
