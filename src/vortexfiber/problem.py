@@ -219,11 +219,7 @@ class Model:
         assemble_internal(
             state.positions,
             state.quaternions,
-            rod.lengths,
-            rod.gamma0,
-            rod.kappa0,
-            rod.cg,
-            rod.ck,
+            *rod.element_arrays,
             r,
             ab,
             tangent,
@@ -246,17 +242,7 @@ class Model:
     def energy(self, state: RodState) -> float:
         """Stored strain energy (J)."""
         rod = self.rod
-        return float(
-            internal_energy(
-                state.positions,
-                state.quaternions,
-                rod.lengths,
-                rod.gamma0,
-                rod.kappa0,
-                rod.cg,
-                rod.ck,
-            )
-        )
+        return float(internal_energy(state.positions, state.quaternions, *rod.element_arrays))
 
     def __repr__(self) -> str:
         nfix = int(self.fixed.sum())

@@ -189,6 +189,11 @@ class Rod:
         return float(self.lengths.sum())
 
     @property
+    def element_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(lengths, gamma0, kappa0, cg, ck)``: what the element kernels take per element."""
+        return self.lengths, self.gamma0, self.kappa0, self.cg, self.ck
+
+    @property
     def arc_length(self) -> np.ndarray:
         """Reference arc-length coordinate of each node (n,), m."""
         return np.concatenate([[0.0], np.cumsum(self.lengths)])
