@@ -1,0 +1,215 @@
+"""The blockMesh O-grid of the nozzle and the jet faces cut from its chamber wall.
+
+The topology and the resolution are described in :mod:`vortexfiber.cfd.geometry`;
+:class:`OGrid` numbers the vertices, blocks, arc edges and boundary faces, and the jets are
+the chamber-wall faces nearest each jet's window (selected by topoSet boxes round their
+centres, which are known exactly: blockMesh spaces points along an arc evenly in angle).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vortexfiber.cfd.dictionaries import header, vec
+from vortexfiber.cfd.geometry import CORE_CORNER, MeshResolution, NozzleMeridian
+from vortexfiber.errors import ConfigError
+
+__all__ = ["OGrid", "block_mesh_dict", "select_jet_faces", "topo_set_dict"]
+
+
+class OGrid:
+    """Vertices, blocks, arc edges and boundary faces of the O-grid (geometry module)."""
+
+    def __init__(self, g: NozzleMeridian, res: MeshResolution) -> None:
+        self.g, self.res = g, res
+        self.zs, self.counts = g.levels(res.h0)
+        self.vertices: list[tuple[float, float, float]] = []
+        self.index: dict[tuple[str, int, int], int] = {}
+        self.phi = [-0.25 * math.pi + 0.5 * math.pi * i for i in range(4)]
+        for k, z in enumerate(self.zs):
+            for kind, r in self._circles(k):
+                for i in range(4):
+                    self.index[(kind, i, k)] = len(self.vertices)
+                    self.vertices.append(
+                        (r * math.cos(self.phi[i]), r * math.sin(self.phi[i]), float(z))
+                    )
+
+    def _circles(self, k: int) -> list[tuple[str, float]]:
+        z = float(self.zs[k])
+        g = self.g
+        out = [("S", CORE_CORNER * g.bore_radius), ("B", g.bore_radius)]
+        out.append(("T", g.tip_radius) if z <= 0.0 else ("O", float(g.spindle_radius(z))))
+        out.append(("W", float(g.casing_radius(z))))
+        return out
+
+    def v(self, kind: str, i: int, k: int) -> int:
+        return self.index[(kind, i % 4, k)]
+
+    def inner(self, k: int) -> str:
+        return "T" if self.zs[k] <= 0.0 else "O"
+
+    def blocks(self) -> list[tuple[list[int], tuple[int, int, int]]]:
+        r = self.res
+        out = []
+        for k, nz in enumerate(self.counts):
+            a, b = k, k + 1
+            out.append(
+                (
+                    [self.v("S", i, a) for i in range(4)] + [self.v("S", i, b) for i in range(4)],
+                    (r.n_t, r.n_t, int(nz)),
+                )
+            )
+            # (inner curve at level a, at level b, outer curve, radial cells)
+            rings = [("S", "S", "B", r.n_bore)]
+            if self.zs[b] <= 0.0:
+                rings.append(("B", "B", "T", r.n_lip))
+            rings.append((self.inner(a), self.inner(b), "W", r.n_outer))
+            for lo_a, lo_b, hi, n in rings:
+                for i in range(4):
+                    hexa = [
+                        self.v(lo_a, i, a), self.v(hi, i, a), self.v(hi, i + 1, a),
+                        self.v(lo_a, i + 1, a), self.v(lo_b, i, b), self.v(hi, i, b),
+                        self.v(hi, i + 1, b), self.v(lo_b, i + 1, b),
+                    ]  # fmt: skip
+                    out.append((hexa, (n, r.n_t, int(nz))))
+        return out
+
+    def arcs(self) -> list[tuple[int, int, tuple[float, float, float]]]:
+        out = []
+        for k, z in enumerate(self.zs):
+            for kind, rad in self._circles(k):
+                if kind == "S":
+                    continue
+                for i in range(4):
+                    mid = self.phi[i] + 0.25 * math.pi
+                    out.append(
+                        (self.v(kind, i, k), self.v(kind, i + 1, k),
+                         (rad * math.cos(mid), rad * math.sin(mid), float(z)))
+                    )  # fmt: skip
+        return out
+
+    def boundary(self, fibre_inlet: str) -> dict[str, list[list[int]]]:
+        last = len(self.zs) - 1
+        inlet = [[self.v("S", i, 0) for i in range(4)]]
+        outlet = [[self.v("S", i, last) for i in range(4)]]
+        casing: list[list[int]] = []
+        for i in range(4):
+            inlet.append(self._quad("S", "B", i, 0))
+            outer = [self._quad("B", "T", i, 0), self._quad("T", "W", i, 0)]
+            # a bore-sized inlet: the rest of the chamber's upstream face is wall
+            (inlet if fibre_inlet == "chamber" else casing).extend(outer)
+            outlet.append(self._quad("S", "B", i, last))
+        exhaust = [self._quad(self.inner(last), "W", i, last) for i in range(4)]
+        for k in range(len(self.counts)):
+            for i in range(4):
+                casing.append(
+                    [self.v("W", i, k), self.v("W", i + 1, k), self.v("W", i + 1, k + 1),
+                     self.v("W", i, k + 1)]
+                )  # fmt: skip
+        return {"inlet": inlet, "yarnOutlet": outlet, "exhaust": exhaust, "casing": casing}
+
+    def _quad(self, lo: str, hi: str, i: int, k: int) -> list[int]:
+        return [self.v(lo, i, k), self.v(hi, i, k), self.v(hi, i + 1, k), self.v(lo, i + 1, k)]
+
+    def cells(self) -> int:
+        return sum(n[0] * n[1] * n[2] for _, n in self.blocks())
+
+    def chamber_wall_faces(self) -> tuple[np.ndarray, np.ndarray, float, list[float]]:
+        """Centres of the casing faces on the chamber wall: angles (rad), z (m), radius, dz.
+
+        Returns the face-centre angles (4 n_t,), the axial centres of the chamber-wall faces,
+        the radius of a face centre (the chord's midpoint) and the axial length of each face.
+        """
+        n = self.res.n_t
+        dphi = 0.5 * math.pi / n
+        phis = np.array([self.phi[i] + (j + 0.5) * dphi for i in range(4) for j in range(n)])
+        lo, hi = self.g.chamber_wall_range()
+        zc, dz = [], []
+        for k, nz in enumerate(self.counts):
+            z0, z1 = float(self.zs[k]), float(self.zs[k + 1])
+            if z0 < lo - 1e-12 or z1 > hi + 1e-12:
+                continue
+            h = (z1 - z0) / nz
+            for m in range(int(nz)):
+                zc.append(z0 + (m + 0.5) * h)
+                dz.append(h)
+        rc = self.g.chamber_radius * math.cos(0.5 * dphi)
+        return phis, np.array(zc), rc, dz
+
+
+def select_jet_faces(mesh: OGrid) -> tuple[list[tuple[float, float, float]], float, float]:
+    """Chamber-wall faces that make the jets: centres (m), total area (m^2), box half-size (m).
+
+    For each jet, the faces whose centres lie within half a jet diameter of the jet centre,
+    tangentially and axially; in a direction with none, the nearest face.
+    """
+    g = mesh.g
+    phis, zc, rc, dz = mesh.chamber_wall_faces()
+    if zc.size == 0:
+        raise ConfigError("the chamber wall has no faces for the jets; lengthen cfd.inlet_length")
+    half = 0.5 * g.jet_diameter
+    dphi = 0.5 * math.pi / mesh.res.n_t
+    chord = 2.0 * g.chamber_radius * math.sin(0.5 * dphi)
+    iz = np.flatnonzero(np.abs(zc - g.jet_plane_z) < half)
+    if iz.size == 0:
+        iz = np.array([int(np.argmin(np.abs(zc - g.jet_plane_z)))])
+    centres, area = [], 0.0
+    for j in range(g.jet_count):
+        theta = 2.0 * math.pi * j / g.jet_count
+        d = np.angle(np.exp(1j * (phis - theta))) * g.chamber_radius
+        it = np.flatnonzero(np.abs(d) < half)
+        if it.size == 0:
+            it = np.array([int(np.argmin(np.abs(d)))])
+        for a in it:
+            for b in iz:
+                centres.append((rc * math.cos(phis[a]), rc * math.sin(phis[a]), float(zc[b])))
+                area += chord * dz[b]
+    if len(set(centres)) != len(centres):
+        raise ConfigError(
+            f"nozzle.jet_count = {g.jet_count} jets of nozzle.jet_diameter = "
+            f"{g.jet_diameter:g} m overlap on the chamber wall of this mesh"
+        )
+    dr = (g.chamber_radius - g.tip_radius) / mesh.res.n_outer
+    box = 0.2 * min(dr, chord, min(dz))
+    return centres, area, box
+
+
+def block_mesh_dict(mesh: OGrid, fibre_inlet: str) -> str:
+    lines = [header("dictionary", "blockMeshDict", "O-grid of the nozzle"), "scale 1;", ""]
+    lines.append("vertices\n(")
+    lines += [f"    {vec(v)} // {i}" for i, v in enumerate(mesh.vertices)]
+    lines.append(");\n\nblocks\n(")
+    for hexa, (a, b, c) in mesh.blocks():
+        lines.append(f"    hex ({' '.join(map(str, hexa))}) ({a} {b} {c}) simpleGrading (1 1 1)")
+    lines.append(");\n\nedges\n(")
+    lines += [f"    arc {a} {b} {vec(m)}" for a, b, m in mesh.arcs()]
+    lines.append(");\n\nboundary\n(")
+    kinds = {"inlet": "patch", "yarnOutlet": "patch", "exhaust": "patch", "casing": "wall"}
+    for name, faces in mesh.boundary(fibre_inlet).items():
+        lines.append(f"    {name}\n    {{\n        type {kinds[name]};\n        faces\n        (")
+        lines += [f"            ({' '.join(map(str, f))})" for f in faces]
+        lines.append("        );\n    }")
+    lines.append(");\n")
+    lines.append("defaultPatch\n{\n    name spindle;\n    type wall;\n}\n")
+    lines.append("mergePatchPairs\n(\n);\n")
+    return "\n".join(lines)
+
+
+def topo_set_dict(centres: list[tuple[float, float, float]], box: float) -> str:
+    actions = []
+    for n, c in enumerate(centres):
+        lo = [x - box for x in c]
+        hi = [x + box for x in c]
+        actions.append(
+            "    {\n        name jets;\n        type faceSet;\n"
+            f"        action {'new' if n == 0 else 'add'};\n        source boxToFace;\n"
+            f"        box {vec(lo)} {vec(hi)};\n    }}"
+        )
+    return (
+        header("dictionary", "topoSetDict", "the jet faces on the chamber wall")
+        + "\nactions\n(\n"
+        + "\n".join(actions)
+        + "\n);\n"
+    )

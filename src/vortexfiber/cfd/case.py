@@ -1,0 +1,253 @@
+"""Write the parametric OpenFOAM case of the nozzle from a scenario (``vortexfiber cfd build``).
+
+The geometry and the O-grid are described in :mod:`vortexfiber.cfd.geometry`. The physics
+(docs/cfd.md; the settings that worked on these machines are in ../shared/docs/CFD.md):
+
+- incompressible steady RANS, simpleFoam with k-omega SST and wall functions, SIMPLEC,
+  linearUpwind for U and upwind for k and omega; air of ``airflow.density`` and
+  ``airflow.viscosity`` (kinematic pressure p / rho in the case, Pa in the imported field);
+- jets: patches cut from the chamber wall (topoSet + createPatch) with
+  ``cylindricalInletVelocity``. The tangential and axial parts are the fully expanded jet speed
+  ``v_j`` (:func:`vortexfiber.flow.nozzle.jet_speed`) times sin and cos of
+  ``nozzle.jet_angle_deg``, in the sense of ``airflow.swirl.swirl_direction``; an inward radial
+  part carries the flow of the jets, ``Q = jet_count * pi d^2 / 4 * v_j`` (a purely tangential
+  velocity on a wall patch carries no flux);
+- every open boundary (fibre inlet, exhaust, yarn outlet) has ``totalPressure`` p0 = 0 with
+  ``pressureInletOutletVelocity``: air may leave or enter there (the nozzle sucks air in
+  through the fibre inlet);
+- ``surfaceFieldValue`` function objects print sum(phi) on every open patch and on the jets at
+  every iteration: the runner reads them for the convergence test and the mass balance.
+
+The case holds ``case.json`` (geometry, mesh, jet values, what the runner needs), the scenario
+it came from (``scenario.toml``), the initial fields in ``0.orig`` (copied to ``0`` after the
+mesh is built, so that createPatch never touches them), an ``Allrun`` script with the same
+steps as ``vortexfiber cfd run`` and an empty ``case.foam`` for ParaView.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vortexfiber import __version__
+from vortexfiber.cfd.blockmesh import OGrid, block_mesh_dict, select_jet_faces, topo_set_dict
+from vortexfiber.cfd.dictionaries import (
+    FV_SCHEMES,
+    FV_SOLUTION,
+    OPEN_PATCHES,
+    PATCHES,
+    allrun,
+    control_dict,
+    create_patch_dict,
+    fields,
+    header,
+)
+from vortexfiber.cfd.geometry import MESH_SIZES, MeshResolution, NozzleMeridian
+from vortexfiber.config import Scenario, dumps_toml
+from vortexfiber.errors import InputError
+from vortexfiber.flow.nozzle import jet_speed
+
+__all__ = ["OPEN_PATCHES", "PATCHES", "CaseInfo", "build_case", "read_case_info"]
+
+CASE_INFO = "case.json"
+
+
+@dataclass(frozen=True)
+class CaseInfo:
+    """What ``case.json`` records about a built case (SI units)."""
+
+    vortexfiber_version: str
+    scenario: str
+    mesh_size: str
+    resolution: dict
+    cells: int
+    iterations: int
+    flow_tolerance: float
+    chamber_radius: float
+    fibre_inlet: str
+    bore_radius: float
+    tip_radius: float
+    exhaust_gap: float
+    z_in: float
+    z_out: float
+    casing_radius_max: float
+    profile: list
+    jet_count: int
+    jet_diameter: float
+    jet_angle_deg: float
+    jet_plane_z: float
+    jet_speed: float
+    jet_tangential_velocity: float
+    jet_axial_velocity: float
+    jet_radial_velocity: float
+    jet_patch_area: float
+    jet_flow: float
+    swirl_direction: int
+    rpm: float
+    air_density: float
+    air_viscosity: float
+    patches: list
+
+
+def read_case_info(case: str | os.PathLike[str]) -> CaseInfo:
+    """Read ``case.json`` of a case written by :func:`build_case`."""
+    path = Path(case) / CASE_INFO
+    if not path.is_file():
+        raise InputError(
+            f"{Path(case)} is not a case written by 'vortexfiber cfd build' (no {CASE_INFO}); "
+            "build one with 'vortexfiber cfd build -o CASE'"
+        )
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return CaseInfo(**data)
+    except (ValueError, TypeError) as exc:
+        raise InputError(f"{path}: not a valid case description ({exc})") from None
+
+
+# -- the entry point ---------------------------------------------------------------------------
+
+
+def build_case(
+    scenario: Scenario,
+    out: str | os.PathLike[str],
+    *,
+    cells: int | None = None,
+    mesh_size: str | None = None,
+    iterations: int | None = None,
+    overwrite: bool = True,
+) -> CaseInfo:
+    """Write the OpenFOAM case of the scenario's nozzle into the folder ``out``.
+
+    Parameters
+    ----------
+    scenario
+        Geometry from ``[spindle]``, ``[nozzle]`` and ``[cfd]``; air from ``[airflow]``; jet
+        sense from ``airflow.swirl.swirl_direction``.
+    out
+        Case folder; created, or emptied first if it holds a case (``case.json``).
+    cells
+        Approximate cell count; overrides the mesh size.
+    mesh_size
+        "coarse", "medium" or "fine"; default ``scenario.cfd.mesh_size``.
+    iterations
+        simpleFoam iterations; default ``scenario.cfd.iterations``.
+    overwrite
+        Replace an existing case in ``out``; otherwise InputError.
+
+    Returns
+    -------
+    CaseInfo
+        What was written (also in ``out/case.json``).
+    """
+    geo = NozzleMeridian.from_scenario(scenario)
+    size = mesh_size if mesh_size is not None else scenario.cfd.mesh_size
+    if cells is not None:
+        if cells < 500:
+            raise InputError(f"--cells {cells}: must be at least 500")
+        res = geo.resolution_for_cells(int(cells))
+        size = f"{cells} cells requested"
+    else:
+        if size not in MESH_SIZES:
+            raise InputError(
+                f"mesh size {size!r}: allowed {', '.join(repr(m) for m in MESH_SIZES)}"
+            )
+        res = MeshResolution.from_factor(MESH_SIZES[size])
+    n_iter = int(iterations if iterations is not None else scenario.cfd.iterations)
+    if n_iter < 1:
+        raise InputError(f"iterations = {n_iter}: must be >= 1")
+    mesh = OGrid(geo, res)
+    centres, area, box = select_jet_faces(mesh)
+
+    v_j = jet_speed(scenario.nozzle.pressure_mpa * 1e6)
+    ang = math.radians(geo.jet_angle_deg)
+    sense = int(scenario.airflow.swirl.swirl_direction)
+    v_t = v_j * math.sin(ang)
+    v_a = v_j * math.cos(ang)
+    flow = geo.jet_count * 0.25 * math.pi * geo.jet_diameter**2 * v_j
+    v_r = -flow / area
+    # cylindricalInletVelocity sets the tangential part as omega x d (d: the face centre off
+    # the axis); the jet faces' centres lie on the chord radius
+    r_face = mesh.chamber_wall_faces()[2]
+    rpm = sense * v_t / r_face * 30.0 / math.pi
+    rho, mu = scenario.airflow.density, scenario.airflow.viscosity
+    info = CaseInfo(
+        vortexfiber_version=__version__,
+        scenario=scenario.name,
+        mesh_size=size,
+        resolution=asdict(res),
+        cells=mesh.cells(),
+        iterations=n_iter,
+        flow_tolerance=scenario.cfd.flow_tolerance,
+        chamber_radius=geo.chamber_radius,
+        fibre_inlet=scenario.cfd.fibre_inlet,
+        bore_radius=geo.bore_radius,
+        tip_radius=geo.tip_radius,
+        exhaust_gap=geo.exhaust_gap,
+        z_in=geo.z_in,
+        z_out=geo.z_out,
+        casing_radius_max=float(np.max(geo.casing_radius(mesh.zs))),
+        profile=geo.profile.tolist(),
+        jet_count=geo.jet_count,
+        jet_diameter=geo.jet_diameter,
+        jet_angle_deg=geo.jet_angle_deg,
+        jet_plane_z=geo.jet_plane_z,
+        jet_speed=v_j,
+        jet_tangential_velocity=sense * v_t,
+        jet_axial_velocity=v_a,
+        jet_radial_velocity=v_r,
+        jet_patch_area=area,
+        jet_flow=flow,
+        swirl_direction=sense,
+        rpm=rpm,
+        air_density=rho,
+        air_viscosity=mu,
+        patches=list(PATCHES),
+    )
+
+    case = Path(out)
+    if case.exists():
+        if not case.is_dir():
+            raise InputError(f"case folder {case} exists and is not a folder")
+        if any(case.iterdir()):
+            if not (case / CASE_INFO).is_file():
+                raise InputError(
+                    f"case folder {case} is not empty and holds no case of vortexfiber; "
+                    "choose a new or empty folder"
+                )
+            if not overwrite:
+                raise InputError(f"case folder {case} already holds a case")
+            shutil.rmtree(case)
+    (case / "system").mkdir(parents=True, exist_ok=True)
+    (case / "constant").mkdir(exist_ok=True)
+    (case / "0.orig").mkdir(exist_ok=True)
+    files = {
+        "system/blockMeshDict": block_mesh_dict(mesh, scenario.cfd.fibre_inlet),
+        "system/topoSetDict": topo_set_dict(centres, box),
+        "system/createPatchDict": create_patch_dict(),
+        "system/controlDict": control_dict(n_iter),
+        "system/fvSchemes": header("dictionary", "fvSchemes", "discretisation") + FV_SCHEMES,
+        "system/fvSolution": header("dictionary", "fvSolution", "SIMPLEC") + FV_SOLUTION,
+        "constant/transportProperties": header(
+            "dictionary", "transportProperties", f"air, {rho:g} kg/m^3, {mu:g} Pa s"
+        )
+        + f"\ntransportModel  Newtonian;\n\nnu              {mu / rho:.9g};\n",
+        "constant/turbulenceProperties": header("dictionary", "turbulenceProperties", "k-omega SST")
+        + "\nsimulationType  RAS;\n\nRAS\n{\n    RASModel        kOmegaSST;\n"
+        "    turbulence      on;\n    printCoeffs     off;\n}\n",
+        "Allrun": allrun(),
+        "case.foam": "",
+        "scenario.toml": dumps_toml(scenario),
+        CASE_INFO: json.dumps(asdict(info), indent=2) + "\n",
+    }
+    for name, text in fields(info).items():
+        files[f"0.orig/{name}"] = text
+    for name, text in files.items():
+        (case / name).write_text(text, encoding="utf-8")
+    (case / "Allrun").chmod(0o755)
+    return info
