@@ -207,10 +207,16 @@ class Model:
         tangent: bool = True,
         velocities: np.ndarray | None = None,
         extra: Sequence[LoadTerms] = (),
+        velocity_factor: float = 0.0,
+        stiffness_scale: float = 1.0,
     ) -> tuple[np.ndarray, np.ndarray | None, list[LoadTerms]]:
         """Residual (6n,) and banded tangent (34, 6n) (see assembly); fixed DOFs get identity rows.
 
         ``extra`` are further external terms (for example inertia in dynamics) added like loads.
+        In time integration the velocities depend on the unknown configuration: the tangent of
+        the rod and its loads is then ``stiffness_scale * (K + velocity_factor * C)`` with
+        ``C = -d f_ext / d v`` from the loads' damping blocks; the ``extra`` terms' Jacobians
+        are added unscaled.
         """
         rod = self.rod
         n6 = rod.n_dofs
@@ -226,7 +232,21 @@ class Model:
         )
         r -= load_factor * self.dead.reshape(-1)
         terms = self.external(state, load_factor, tangent, velocities)
-        for t in [*terms, *extra]:
+        for t in terms:
+            r -= t.force.reshape(-1)
+            if tangent:
+                if t.node_jacobian is not None:
+                    add_node_blocks(ab, t.node_jacobian, -1.0)
+                if t.element_jacobian is not None:
+                    add_element_blocks(ab, t.element_jacobian, -1.0)
+                if velocity_factor != 0.0:
+                    if t.node_damping is not None:
+                        add_node_blocks(ab, t.node_damping, -velocity_factor)
+                    if t.element_damping is not None:
+                        add_element_blocks(ab, t.element_damping, -velocity_factor)
+        if tangent and stiffness_scale != 1.0:
+            ab *= stiffness_scale
+        for t in extra:
             r -= t.force.reshape(-1)
             if tangent:
                 if t.node_jacobian is not None:

@@ -153,6 +153,15 @@ class AirDrag:
                         "eg,egk,em->ekm", _GAUSS_W[None, :] * ni[None, :], f, unit
                     )
                     jac[:, 6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = blk
+            if velocities is not None:
+                # w = u - v: d F_i / d v_j = -sum_g W l N_i N_j df/dw
+                damp = np.zeros((ne, 12, 12))
+                for i, ni in enumerate(shapes):
+                    for j, nj in enumerate(shapes):
+                        damp[:, 6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = -np.einsum(
+                            "eg,egkm->ekm", wq * (ni * nj)[None, :], dfw
+                        )
+                return LoadTerms(force=force, element_jacobian=jac, info=info, element_damping=damp)
         return LoadTerms(force=force, element_jacobian=jac, info=info)
 
     def omega_derivative(self, rod: Rod, state: RodState, load_factor: float = 1.0) -> np.ndarray:

@@ -27,6 +27,9 @@ class LoadTerms:
     force : (n, 6) nodal forces (N) and moments (N m), spatial components.
     node_jacobian : optional (n, 6, 6), d force_i / d dof_i.
     element_jacobian : optional (ne, 12, 12), d force_{a,b} / d dof_{a,b} of each element.
+    node_damping, element_damping : optional, the same layouts for the derivative with respect
+        to the nodal translational velocities (only the translational columns are non-zero):
+        velocity-dependent loads (drag on a moving fibre, friction) in dynamics.
     info : free-form diagnostics (for example the largest contact penetration).
     """
 
@@ -34,6 +37,8 @@ class LoadTerms:
     node_jacobian: np.ndarray | None = None
     element_jacobian: np.ndarray | None = None
     info: dict | None = None
+    node_damping: np.ndarray | None = None
+    element_damping: np.ndarray | None = None
 
 
 @runtime_checkable

@@ -129,11 +129,21 @@ class PenaltyContact:
             jac[:, :3, :3] = ell[:, None, None] * (
                 dp[:, None, None] * n[:, :, None] * n[:, None, :] + p[:, None, None] * hess
             )
+        damp = None
         if self.friction > 0 and velocities is not None and np.any(active):
             v = velocities
             vt = v - np.sum(v * n, axis=1, keepdims=True) * n
             s = np.sqrt(np.sum(vt * vt, axis=1) + self.slip_velocity**2)
-            force[:, :3] -= (self.friction * ell * p / s)[:, None] * vt
+            c = self.friction * ell * p / s
+            force[:, :3] -= c[:, None] * vt
+            if tangent:
+                # d(-c v_t)/dv = -c (P - v_t v_t^T / s^2), P = I - n n^T (position part of
+                # the friction tangent left out: it is of the order of mu p H)
+                proj = np.eye(3)[None] - n[:, :, None] * n[:, None, :]
+                damp = np.zeros((len(x), 6, 6))
+                damp[:, :3, :3] = -c[:, None, None] * (
+                    proj - vt[:, :, None] * vt[:, None, :] / (s * s)[:, None, None]
+                )
         penetration = float(np.max(np.maximum(-g, 0.0))) if len(g) else 0.0
         info = {
             "max_penetration": penetration,
@@ -142,4 +152,4 @@ class PenaltyContact:
             "contact_force": float(np.sum(ell * p)),
         }
         self.last_info = info
-        return LoadTerms(force=force, node_jacobian=jac, info=info)
+        return LoadTerms(force=force, node_jacobian=jac, info=info, node_damping=damp)

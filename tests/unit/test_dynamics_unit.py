@@ -1,0 +1,152 @@
+"""Pieces of the time integration: velocity derivatives of the loads, the chamber wall, the
+rotation Jacobian, the rotary-inertia tangent and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vortexfiber as vf
+from vortexfiber.errors import InputError
+from vortexfiber.flow.registry import make_flow
+from vortexfiber.geometry import paper_spindle
+from vortexfiber.geometry.chamber import ChamberWall
+from vortexfiber.loads.aero import AirDrag
+from vortexfiber.loads.contact import PenaltyContact
+from vortexfiber.rod.rotations import quat_exp, quat_mul, rotation_vectors
+from vortexfiber.solvers.dynamic import (
+    DynamicSettings,
+    _left_jacobian_inverse,
+    _rotary_tangent,
+    make_integrator,
+    spatial_inertia,
+)
+from vortexfiber.solvers.modes import natural_modes
+
+D = 10.56e-6
+
+
+def _rod_near_spindle(n: int = 8) -> vf.Rod:
+    nodes = np.column_stack(
+        [np.linspace(0.6e-3, 1.4e-3, n + 1), np.zeros(n + 1), np.linspace(-0.2e-3, 2.5e-3, n + 1)]
+    )
+    return vf.Rod(nodes, vf.Section.circular(diameter=D, E=9.9e9, G=0.075 * 9.9e9))
+
+
+def _fd_velocity(load, rod, state, v, eps=1e-4):
+    n = rod.n_nodes
+    out = np.zeros((n, 6, n, 3))
+    for j in range(n):
+        for k in range(3):
+            vp, vm = v.copy(), v.copy()
+            vp[j, k] += eps
+            vm[j, k] -= eps
+            fp = load.evaluate(rod, state, 1.0, False, vp).force
+            fm = load.evaluate(rod, state, 1.0, False, vm).force
+            out[:, :, j, k] = (fp - fm) / (2 * eps)
+    return out
+
+
+def test_drag_velocity_derivative_matches_finite_differences():
+    rod = _rod_near_spindle()
+    drag = AirDrag(make_flow("swirl", wall=paper_spindle()), D)
+    rng = np.random.default_rng(0)
+    v = 30.0 * rng.normal(size=(rod.n_nodes, 3))
+    state = rod.reference_state()
+    terms = drag.evaluate(rod, state, 1.0, True, v)
+    assert terms.element_damping is not None
+    fd = _fd_velocity(drag, rod, state, v)
+    an = np.zeros_like(fd)
+    for e in range(rod.n_elements):
+        for a in range(2):
+            for b in range(2):
+                an[e + a, :3, e + b, :] += terms.element_damping[
+                    e, 6 * a : 6 * a + 3, 6 * b : 6 * b + 3
+                ]
+    assert np.max(np.abs(an - fd)) <= 1e-6 * np.max(np.abs(fd))
+
+
+def test_friction_velocity_derivative_matches_finite_differences():
+    rod = _rod_near_spindle()
+    spindle = paper_spindle()
+    contact = PenaltyContact(
+        spindle, radius=D / 2, stiffness=2e4, smoothing=2e-6, friction=0.3, slip_velocity=0.5
+    )
+    g, nrm, _ = contact.gaps(rod.nodes)
+    pos = rod.nodes - (g + 0.5e-6)[:, None] * nrm  # every node pressed into the wall
+    state = vf.RodState(pos, rod.reference_quaternions)
+    v = np.random.default_rng(1).normal(size=(rod.n_nodes, 3))
+    terms = contact.evaluate(rod, state, 1.0, True, v)
+    assert terms.node_damping is not None
+    fd = _fd_velocity(contact, rod, state, v, eps=1e-6)
+    for i in range(rod.n_nodes):
+        np.testing.assert_allclose(
+            terms.node_damping[i, :3, :3], fd[i, :3, i, :], atol=1e-6 * np.abs(fd).max()
+        )
+
+
+def test_chamber_wall_distance_normal_and_hessian():
+    wall = ChamberWall(1.5e-3)
+    p = np.array([[0.3e-3, 0.4e-3, 1e-3], [1.2e-3, -0.5e-3, -4e-3], [1.6e-3, 0.1e-3, 0.0]])
+    d, n, h = wall.signed_distance(p)
+    np.testing.assert_allclose(d, 1.5e-3 - np.hypot(p[:, 0], p[:, 1]), rtol=1e-14)
+    eps = 1e-9
+    for k in range(3):
+        dp = np.zeros(3)
+        dp[k] = eps
+        d1, n1, _ = wall.signed_distance(p + dp)
+        d0, n0, _ = wall.signed_distance(p - dp)
+        np.testing.assert_allclose((d1 - d0) / (2 * eps), n[:, k], atol=1e-6)
+        np.testing.assert_allclose((n1 - n0) / (2 * eps), h[:, :, k], rtol=1e-5, atol=1e-3)
+    with pytest.raises(InputError, match="radius"):
+        ChamberWall(0.0)
+
+
+def test_left_jacobian_inverse_linearises_the_composition():
+    rng = np.random.default_rng(2)
+    for u in [rng.normal(size=3), 1e-6 * rng.normal(size=3), np.array([2.5, 0.3, -0.4])]:
+        jinv = _left_jacobian_inverse(u[None])[0]
+        eps = 1e-6
+        dphi = rng.normal(size=3)
+        qp = quat_mul(quat_exp(eps * dphi), quat_exp(u))
+        qm = quat_mul(quat_exp(-eps * dphi), quat_exp(u))
+        du = (rotation_vectors(qp[None])[0] - rotation_vectors(qm[None])[0]) / (2 * eps)
+        np.testing.assert_allclose(du, jinv @ dphi, rtol=1e-6, atol=1e-8)
+
+
+def test_rotary_tangent_is_the_derivative_of_the_rotary_force():
+    """f(phi) = I(R) a(u) + w(u) x I(R) w(u), with R = exp(phi) R1, u = log(exp(phi) exp(u0)),
+    a = ca u, w = cv u (the shape of the generalised-alpha kinematics)."""
+    rng = np.random.default_rng(3)
+    q1 = quat_exp(rng.normal(size=3))
+    j = np.array([[1.0, 3.0, 5.0]])
+    u0 = 0.4 * rng.normal(size=3)
+    ca, cv = 7.0, 2.0
+
+    def force(phi):
+        q = quat_mul(quat_exp(phi), q1)[None]
+        u = rotation_vectors(quat_mul(quat_exp(phi), quat_exp(u0))[None])[0]
+        i_s = spatial_inertia(q, j)[0]
+        a, w = ca * u, cv * u
+        return i_s @ a + np.cross(w, i_s @ w)
+
+    i_s = spatial_inertia(q1[None], j)
+    k = _rotary_tangent(i_s, (ca * u0)[None], (cv * u0)[None], u0[None], ca, cv)[0]
+    eps = 1e-6
+    fd = np.column_stack([(force(eps * e) - force(-eps * e)) / (2 * eps) for e in np.eye(3)])
+    np.testing.assert_allclose(k, fd, rtol=1e-6, atol=1e-7 * np.abs(fd).max())
+
+
+def test_bad_settings_and_names_are_input_errors():
+    with pytest.raises(InputError, match="integrator"):
+        DynamicSettings(t_end=1.0, dt=0.1, integrator="rk4")
+    with pytest.raises(InputError, match="dt"):
+        DynamicSettings(t_end=1.0, dt=-0.1)
+    with pytest.raises(InputError, match="rho_inf"):
+        make_integrator("generalized-alpha", 1.5)
+    rod = vf.Rod(
+        np.column_stack([np.linspace(0, 1, 5), np.zeros(5), np.zeros(5)]),
+        vf.Section(EA=1.0, EI=1.0, GJ=1.0),
+    )
+    with pytest.raises(InputError, match="mass"):
+        natural_modes(vf.Model(rod).clamp(0))
