@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.stamp-install
 OUT ?= out
 
-.PHONY: run test lint typecheck validate bench setup clean
+.PHONY: run test browser openfoam lint typecheck validate bench setup clean
 
 setup: $(STAMP)
 
@@ -27,8 +27,26 @@ $(STAMP): $(BIN)/python pyproject.toml
 run: $(STAMP)
 	$(BIN)/vortexfiber run -o $(OUT)
 
-test: $(STAMP) lint typecheck
+test: $(STAMP) lint typecheck browser openfoam
 	$(BIN)/python -m pytest -q
+
+# The CFD tests (tests/cfd) build and run an OpenFOAM case: install Debian's openfoam (v1912,
+# about 450 MB with Open MPI) when /usr/share/openfoam is absent (docs/cfd.md).
+openfoam:
+	@if [ ! -d /usr/share/openfoam ]; then \
+	  echo "installing Debian package openfoam"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends openfoam) || \
+	  (sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends openfoam); \
+	fi
+
+# The report's browser test (tests/browser) drives Debian's chromium through its chromedriver;
+# install both when missing.
+browser:
+	@if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then \
+	  echo "installing Debian packages chromium chromium-driver"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends chromium chromium-driver) || \
+	  (sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends chromium chromium-driver); \
+	fi
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -1,4 +1,4 @@
-"""Command line: ``vortexfiber run``, ``sweep``, ``presets`` and ``validate`` (report to come).
+"""Command line: ``vortexfiber run``, ``sweep``, ``report``, ``presets`` and ``validate``.
 
 Errors that a user can cause print one message and exit with code 2 (bad input) or 1 (a solve
 that failed); no traceback.
@@ -7,9 +7,13 @@ that failed); no traceback.
 
     vortexfiber run [SCENARIO.toml | --preset NAME] [-o OUT] [--set KEY=VALUE ...] [--quiet]
     vortexfiber sweep SWEEP.toml [-o OUT] [--workers N | --dask ADDRESS | --dask local]
+    vortexfiber report [RESULT_DIR | SCENARIO.toml] [-o OUT] [--measured FILE.csv]
     vortexfiber presets                 # names and descriptions, the default marked
     vortexfiber presets show [NAME]     # the complete TOML of a preset
     vortexfiber validate [CASE ...]     # the published benchmark cases
+    vortexfiber flow import SRC -o FIELD.nc [options]   # CFD result -> grid field (docs/cfd.md)
+    vortexfiber cfd build [SCENARIO.toml] -o CASE [--cells N | --mesh-size S]
+    vortexfiber cfd run CASE [--parallel N] [--iterations N]
 """
 
 from __future__ import annotations
@@ -115,6 +119,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 1 if result.outcome.failed else 0
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from vortexfiber.report import write_report
+
+    write_report(args.source, args.out, args.measured, echo=print)
+    return 0
+
+
 def _cmd_presets(args: argparse.Namespace) -> int:
     from vortexfiber.config import DEFAULT_PRESET, dumps_toml, list_presets, load_preset
 
@@ -204,6 +215,39 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-plots", action="store_true", help="do not write OUT/plots")
     sw.set_defaults(func=_cmd_sweep)
 
+    rp = sub.add_parser(
+        "report",
+        help="write a self-contained HTML page reproducing the paper's analysis for a run",
+        description="Analyse a result folder (or run a scenario file first) and write one HTML "
+        "page: the wrapped fibre, velocities against H with the paper's eqs. 5-7 and fits, the "
+        "conical-helix fit, wrapping angles against 53.5 and 59.3 deg, measured angles with a "
+        "t-test, the scenario and the versions (docs/analysis.md).",
+    )
+    rp.add_argument(
+        "source",
+        nargs="?",
+        default="out",
+        metavar="RESULT_DIR | SCENARIO.toml",
+        help="result folder of 'vortexfiber run -o OUT' (default: ./out), or a scenario file "
+        "to run first",
+    )
+    rp.add_argument(
+        "-o",
+        "--out",
+        default=None,
+        metavar="OUT",
+        help="report file (*.html) or folder for report.html (default: RESULT_DIR/report.html; "
+        "a scenario is run into the report's folder, default ./out)",
+    )
+    rp.add_argument(
+        "--measured",
+        default=None,
+        metavar="FILE.csv",
+        help="measured wrapping angles (columns bobbin, replicate, angle_deg; see "
+        "examples/measurements/wrapping-angles-template.csv)",
+    )
+    rp.set_defaults(func=_cmd_report)
+
     pr = sub.add_parser(
         "presets",
         help="list the shipped scenarios; 'presets show NAME' prints one as TOML",
@@ -212,6 +256,10 @@ def build_parser() -> argparse.ArgumentParser:
     pr_sub = pr.add_subparsers(dest="action", metavar="ACTION")
     show = pr_sub.add_parser("show", help="print the complete TOML of a preset")
     show.add_argument("name", nargs="?", metavar="NAME", help="preset (default: the default)")
+
+    from vortexfiber.cfd.cli import add_commands
+
+    add_commands(sub)  # flow import, cfd build, cfd run
     return p
 
 

@@ -14,6 +14,9 @@
 ``trajectory.png``
     The final fibre on the spindle (:func:`vortexfiber.plotting.plot_trajectory`); only with
     ``output.figures = true``.
+``report.html``
+    The self-contained page that reproduces the paper's analysis for this run
+    (:func:`vortexfiber.report.write_report`); skipped with ``report=False`` (sweeps).
 ``summary.json``
     Status, wrap angles against the paper's, turns, whirl rate, penetration against its bound,
     solver effort, versions and the file list. Written last: a folder with a ``summary.json``
@@ -49,11 +52,14 @@ import numpy as np
 from vortexfiber.analysis import PAPER_WRAP_ANGLES_DEG, WrapMetrics
 from vortexfiber.config import Scenario, dumps_toml
 from vortexfiber.errors import InputError, VortexfiberError
+from vortexfiber.report import REPORT_NAME
 from vortexfiber.scenario import ScenarioRun, solve_scenario
+from vortexfiber.solvers.dynamic import DynamicSolution
 
 __all__ = [
     "FIGURE_NAME",
     "PVD_NAME",
+    "REPORT_NAME",
     "RESULT_NAME",
     "SUMMARY_NAME",
     "RunOutputs",
@@ -65,6 +71,8 @@ RESULT_NAME = "result.nc"
 PVD_NAME = "fiber.pvd"
 FIGURE_NAME = "trajectory.png"
 SUMMARY_NAME = "summary.json"
+VELOCITY_FIGURE_NAME = "velocity.png"
+ANIMATION_NAME = "fiber.gif"
 
 # Step files of the VTK series: fiber_0000.vtp, ... (write_vtk_series names them so).
 _VTP_PATTERN = re.compile(r"^fiber_\d{4,}\.vtp$")
@@ -93,6 +101,8 @@ class RunOutputs:
         The ``fiber_NNNN.vtp`` step files, in step order (empty without VTK).
     figure : pathlib.Path or None
         ``trajectory.png`` (None with ``output.figures = false``).
+    report : pathlib.Path or None
+        ``report.html`` (None with ``report=False``).
     run : ScenarioRun
         The solution, loads and metrics.
     summary_data : dict
@@ -107,6 +117,7 @@ class RunOutputs:
     figure: Path | None
     run: ScenarioRun
     summary_data: dict[str, Any] = field(default_factory=dict)
+    report: Path | None = None
 
     def dataset(self):  # -> xarray.Dataset
         """The written ``result.nc`` as an in-memory :class:`xarray.Dataset`."""
@@ -122,6 +133,8 @@ class RunOutputs:
             out += [*self.vtk_steps, self.vtk_collection]
         if self.figure is not None:
             out.append(self.figure)
+        if self.report is not None:
+            out.append(self.report)
         out.append(self.summary)
         return out
 
@@ -169,6 +182,10 @@ def _references(scenario: Scenario, wrap: WrapMetrics) -> list[float | None]:
     return (refs + [None] * wrap.n_sections)[: wrap.n_sections]
 
 
+def _is_dynamic(scenario: Scenario) -> bool:
+    return scenario.solver.mode == "dynamic"
+
+
 def _is_pseudo(scenario: Scenario) -> bool:
     """Whether the static solve marches in pseudo-time (whirl frame, or pseudo-transient)."""
     return scenario.solver.frame == "whirl" or scenario.solver.continuation == "pseudo-transient"
@@ -203,7 +220,20 @@ def _wrap_summary(scenario: Scenario, wrap: WrapMetrics) -> dict[str, Any]:
 
 
 def _solver_effort(res: ScenarioRun) -> dict[str, Any]:
-    hist = res.solution.history
+    sol = res.solution
+    if isinstance(sol, DynamicSolution):
+        accepted = [h for h in sol.history if h.accepted]
+        t_sim = float(sol.times[-1] - sol.times[0])
+        return {
+            "time_steps": len(accepted),
+            "rejected_steps": len(sol.history) - len(accepted),
+            "newton_iterations": int(sum(h.iterations for h in sol.history)),
+            "stored_steps": int(sol.positions.shape[0]),
+            "simulated_time_s": t_sim,
+            "wall_time_per_simulated_ms_s": res.wall_time / (1e3 * t_sim) if t_sim > 0 else None,
+            "integrator": sol.integrator,
+        }
+    hist = sol.history
     return {
         "increments": len(hist),
         "converged_increments": sum(1 for h in hist if h.converged),
@@ -281,6 +311,8 @@ def _helix_hand(wrap: WrapMetrics) -> str:
 
 
 def _frame_words(scenario: Scenario) -> str:
+    if _is_dynamic(scenario):
+        return "dynamics in the laboratory frame"
     return "steady-whirl frame" if scenario.solver.frame == "whirl" else "laboratory frame"
 
 
@@ -321,7 +353,9 @@ def format_summary(scenario: Scenario, res: ScenarioRun, folder: Path | None = N
         f"  fibre on the spindle surface: {1e3 * float(np.sum(w.wrapped_length)):.1f} mm of the "
         f"{1e3 * w.fibre_length:.1f} mm free length"
     )
-    if res.omega is not None:
+    if isinstance(res.solution, DynamicSolution):
+        lines.append(f"  dynamics: {res.solution.message}")
+    elif res.omega is not None:
         lines.append(
             f"  whirl rate: {res.omega:.4g} rad/s ({res.omega * _RPM_PER_RAD_S:,.0f} rpm), "
             "the fibre's steady rotation with the vortex"
@@ -335,23 +369,37 @@ def format_summary(scenario: Scenario, res: ScenarioRun, folder: Path | None = N
         f"bound {1e6 * bound:.2g} um ({scenario.contact.penetration_fraction:g} fibre diameter)"
     )
     eff = _solver_effort(res)
-    kind = "pseudo-time steps" if _is_pseudo(scenario) else "load increments"
-    lines.append(
-        f"  solver: {eff['increments']} {kind} ({eff['converged_increments']} converged), "
-        f"{eff['newton_iterations']} Newton iterations; wall time {res.wall_time:.1f} s"
-    )
+    if "time_steps" in eff:
+        per_ms = eff["wall_time_per_simulated_ms_s"]
+        lines.append(
+            f"  solver: {eff['integrator']}, {eff['time_steps']} time steps "
+            f"({eff['rejected_steps']} repeated smaller), {eff['newton_iterations']} Newton "
+            f"iterations; wall time {res.wall_time:.1f} s"
+            + (f" ({per_ms:.3g} s per simulated ms)" if per_ms is not None else "")
+        )
+    else:
+        kind = "pseudo-time steps" if _is_pseudo(scenario) else "load increments"
+        lines.append(
+            f"  solver: {eff['increments']} {kind} ({eff['converged_increments']} converged), "
+            f"{eff['newton_iterations']} Newton iterations; wall time {res.wall_time:.1f} s"
+        )
     if folder is not None:
-        lines.append(f"  files in {folder}: {', '.join(_file_groups(scenario, eff))}")
+        report = (folder / REPORT_NAME).is_file()
+        lines.append(f"  files in {folder}: {', '.join(_file_groups(scenario, eff, report))}")
     return lines
 
 
-def _file_groups(scenario: Scenario, effort: dict[str, Any]) -> list[str]:
+def _file_groups(scenario: Scenario, effort: dict[str, Any], report: bool) -> list[str]:
     groups = [RESULT_NAME]
     if scenario.output.vtk:
         n = effort["stored_steps"] if scenario.output.every_increment else 1
         groups.append(f"{PVD_NAME} (+{n} .vtp)")
     if scenario.output.figures:
         groups.append(FIGURE_NAME)
+        if _is_dynamic(scenario):
+            groups += [VELOCITY_FIGURE_NAME, ANIMATION_NAME]
+    if report:
+        groups.append(REPORT_NAME)
     groups.append(SUMMARY_NAME)
     return groups
 
@@ -385,7 +433,18 @@ def _figure_text(scenario: Scenario, res: ScenarioRun) -> str:
 
 
 def _history(res: ScenarioRun) -> dict[str, np.ndarray]:
-    hist = res.solution.history
+    sol = res.solution
+    if isinstance(sol, DynamicSolution):
+        rec = sol.history
+        return {
+            "time": np.array([h.time for h in rec], dtype=np.float64),
+            "dt": np.array([h.dt for h in rec], dtype=np.float64),
+            "iterations": np.array([h.iterations for h in rec], dtype=np.int64),
+            "final_residual": np.array([h.residual for h in rec], dtype=np.float64),
+            "error": np.array([h.error for h in rec], dtype=np.float64),
+            "converged": np.array([h.accepted for h in rec], dtype=bool),
+        }
+    hist = sol.history
     return {
         "load_factor": np.array([h.load_factor for h in hist], dtype=np.float64),
         "step": np.array([h.step for h in hist], dtype=np.float64),
@@ -436,10 +495,23 @@ def _write_result(path: Path, scenario: Scenario, res: ScenarioRun, keep: np.nda
         ),
         "history_coordinate": "increment: every attempted step of the solve, also cut ones",
     }
+    dynamic = isinstance(sol, DynamicSolution)
+    if dynamic:
+        history_attrs = {
+            "time": {"units": "s", "long_name": "time at the start of the attempted step"},
+            "dt": {"units": "s", "long_name": "attempted time step"},
+            "error": {"units": "1", "long_name": "local error indicator over its tolerance"},
+            "converged": {"long_name": "step accepted (1) or repeated smaller (0)"},
+        }
+        attrs["step_coordinate"] = (
+            "time: the stored states of the time integration, every solver.output_interval"
+        )
+        attrs["integrator"] = getattr(sol, "integrator", "")
     ds = build_dataset(
         positions=sol.positions[keep],
         quaternions=sol.quaternions[keep],
-        load_factors=sol.load_factors[keep],
+        load_factors=None if dynamic else sol.load_factors[keep],  # type: ignore[union-attr]
+        times=sol.times[keep] if dynamic else None,  # type: ignore[union-attr]
         arc_length=res.problem.model.rod.arc_length,
         drag_force=res.drag_force[keep],
         contact_force=res.contact_force[keep],
@@ -451,12 +523,71 @@ def _write_result(path: Path, scenario: Scenario, res: ScenarioRun, keep: np.nda
         history_attrs=history_attrs,
         attrs=attrs,
     )
-    if pseudo:
+    if dynamic:
+        _add_velocities(ds, sol, keep)  # type: ignore[arg-type]
+    elif pseudo:
         ds["step"].attrs["long_name"] = "stored pseudo-time step of the continuation"
     ds["gap"].attrs["long_name"] = (
         "gap between the fibre surface and the spindle surface (< 0: penetration)"
     )
     write_netcdf(ds, path)
+
+
+def _add_velocities(ds: Any, sol: DynamicSolution, keep: np.ndarray) -> None:
+    """Velocities of a dynamic result: Cartesian, cylindrical about the axis, and energies."""
+    from vortexfiber.analysis.velocity import cylindrical_components
+
+    x = sol.positions[keep]
+    v = sol.velocities[keep]
+    d3 = ("time", "node", "xyz")
+    d2 = ("time", "node")
+    ds["velocity"] = (d3, v, {"units": "m s-1", "long_name": "node velocity"})
+    ds["angular_velocity"] = (
+        d3,
+        sol.angular_velocities[keep],
+        {"units": "rad s-1", "long_name": "spatial angular velocity of the node's segment"},
+    )
+    comps = np.array([cylindrical_components(x[k], v[k]) for k in range(len(keep))])
+    for j, name in enumerate(("radial", "tangential", "axial")):
+        ds[f"velocity_{name}"] = (
+            d2,
+            comps[:, j],
+            {"units": "m s-1", "long_name": f"{name} node velocity about the spindle axis"},
+        )
+    ds["kinetic_energy"] = (
+        ("time",),
+        sol.kinetic_energy[keep],
+        {"units": "J", "long_name": "kinetic energy of the fibre"},
+    )
+    ds["strain_energy"] = (
+        ("time",),
+        sol.strain_energy[keep],
+        {"units": "J", "long_name": "elastic strain energy of the fibre"},
+    )
+
+
+def _write_motion_figures(folder: Path, scenario: Scenario, res: ScenarioRun) -> list[str]:
+    from vortexfiber.plotting.motion import animate_fibre, plot_velocity
+
+    sol = res.solution
+    assert isinstance(sol, DynamicSolution)
+    name = scenario.name or "scenario"
+    last = max(1, len(sol.times) // 5)  # the last fifth of the run
+    plot_velocity(
+        sol.positions[-last:],
+        sol.velocities[-last:],
+        times=sol.times[-last:],
+        title=f"{name}: fibre velocity against H (dashed: the paper's eqs. 5-7)",
+        path=folder / VELOCITY_FIGURE_NAME,
+    )
+    animate_fibre(
+        sol.times,
+        sol.positions,
+        res.problem.spindle.profile_polyline(),
+        folder / ANIMATION_NAME,
+        title=f"{name}: from release to wrap",
+    )
+    return [VELOCITY_FIGURE_NAME, ANIMATION_NAME]
 
 
 def _write_vtk(pvd: Path, res: ScenarioRun, keep: np.ndarray) -> list[Path]:
@@ -471,7 +602,13 @@ def _write_vtk(pvd: Path, res: ScenarioRun, keep: np.ndarray) -> list[Path]:
         "gap_m": res.gap[keep],
         "arc_length_m": arc,
     }
-    written = write_vtk_series(pvd, pos, point_data, np.arange(s, dtype=np.float64))
+    sol = res.solution
+    if isinstance(sol, DynamicSolution):
+        point_data["velocity_m_s"] = sol.velocities[keep]
+        times = sol.times[keep]
+    else:
+        times = np.arange(s, dtype=np.float64)
+    written = write_vtk_series(pvd, pos, point_data, times)
     return written[:-1]
 
 
@@ -501,9 +638,15 @@ def _publish(partial: Path, out: Path, names: list[str]) -> None:
     written = set(names)
     for entry in out.iterdir():
         name = entry.name
-        ours = name in (RESULT_NAME, PVD_NAME, FIGURE_NAME, SUMMARY_NAME) or bool(
-            _VTP_PATTERN.match(name)
-        )
+        ours = name in (
+            RESULT_NAME,
+            PVD_NAME,
+            FIGURE_NAME,
+            VELOCITY_FIGURE_NAME,
+            ANIMATION_NAME,
+            REPORT_NAME,
+            SUMMARY_NAME,
+        ) or bool(_VTP_PATTERN.match(name))
         if ours and name not in written and entry.is_file():
             entry.unlink(missing_ok=True)
 
@@ -520,6 +663,7 @@ def run(
     base_dir: str | os.PathLike[str] | None = None,
     progress: bool = True,
     echo: Callable[[str], object] | None = print,
+    report: bool = True,
 ) -> RunOutputs:
     """Solve ``scenario`` and write its result files into the folder ``out``.
 
@@ -538,6 +682,8 @@ def run(
     echo : callable or None
         Called with each line of the printed summary (default :func:`print`); None prints
         nothing.
+    report : bool
+        Also write ``report.html`` (:func:`vortexfiber.report.write_report`, a few seconds).
 
     Returns
     -------
@@ -579,10 +725,19 @@ def run(
         if scenario.output.figures:
             _write_figure(partial / FIGURE_NAME, scenario, res)
             names.append(FIGURE_NAME)
+            if _is_dynamic(scenario):
+                names += _write_motion_figures(partial, scenario, res)
+        if report:
+            names.append(REPORT_NAME)
         names.append(SUMMARY_NAME)
         data = _json_safe(_summary_data(scenario, res, names, time.perf_counter() - t0))
         text = json.dumps(data, indent=2, allow_nan=False) + "\n"
         (partial / SUMMARY_NAME).write_text(text, encoding="utf-8")
+        if report:
+            from vortexfiber.report import write_report
+
+            # reads the finished result.nc and summary.json of the partial folder
+            write_report(partial, partial / REPORT_NAME)
         _publish(partial, out_dir, names)
     except OSError as exc:
         # Not bad input (disk full, permissions changed under us): exit code 1.
@@ -597,6 +752,7 @@ def run(
         vtk_collection=out_dir / PVD_NAME if scenario.output.vtk else None,
         vtk_steps=[out_dir / n for n in vtp_names],
         figure=out_dir / FIGURE_NAME if scenario.output.figures else None,
+        report=out_dir / REPORT_NAME if report else None,
         run=res,
         summary_data=data,
     )

@@ -42,6 +42,7 @@ from vortexfiber.loads.inertia import CentrifugalLoad
 from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import Rod, RodState, frames_along
 from vortexfiber.rod.section import Section
+from vortexfiber.solvers.dynamic import DynamicSolution
 from vortexfiber.solvers.newton import NewtonSettings
 from vortexfiber.solvers.pseudo import PseudoTransientSettings, solve_pseudo_transient
 from vortexfiber.solvers.static import StaticSettings, StaticSolution, solve_static
@@ -82,7 +83,7 @@ class ScenarioRun:
     """The solved scenario: the solution, the loads at each stored step and the metrics."""
 
     problem: ScenarioProblem
-    solution: StaticSolution
+    solution: StaticSolution | DynamicSolution
     omega: float | None
     drag_force: np.ndarray
     contact_force: np.ndarray
@@ -376,10 +377,10 @@ def solve_scenario(
     scenario: Scenario, *, base_dir: Path | None = None, progress: bool = False
 ) -> ScenarioRun:
     """Build and solve a scenario (static mode); see the module docstring."""
-    if scenario.solver.mode != "static":
-        raise ConfigError(
-            f"solver.mode = {scenario.solver.mode!r} is not available yet; allowed now: 'static'"
-        )
+    if scenario.solver.mode == "dynamic":
+        from vortexfiber.scenario_dynamic import solve_dynamic_scenario
+
+        return solve_dynamic_scenario(scenario, base_dir=base_dir, progress=progress)
     t0 = time.perf_counter()
     p = build_problem(scenario, base_dir=base_dir)
     sol, omega = _solve_once(p, p.initial, None, progress)

@@ -302,12 +302,18 @@ def test_rerun_replaces_own_files_only(tmp_path, quick_run, fake_solve, capsys) 
          "--set", "output.figures=false"]
     )  # fmt: skip
     assert rc == 0
-    assert capsys.readouterr().out.strip() == f"converged: 4 files in {out}"
+    assert capsys.readouterr().out.strip() == f"converged: 5 files in {out}"
     assert sorted(_left_behind(out)) == [
-        "fiber.pvd", "fiber_0000.vtp", "notes.txt", "result.nc", "summary.json",
+        "fiber.pvd", "fiber_0000.vtp", "notes.txt", "report.html", "result.nc", "summary.json",
     ]  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["files"] == ["result.nc", "fiber_0000.vtp", "fiber.pvd", "summary.json"]
+    assert summary["files"] == [
+        "result.nc",
+        "fiber_0000.vtp",
+        "fiber.pvd",
+        "report.html",
+        "summary.json",
+    ]
     assert (out / "notes.txt").read_text(encoding="utf-8") == "unrelated"
 
 

@@ -28,6 +28,7 @@ from vortexfiber.config.presets import (
 from vortexfiber.config.schema import (
     MATERIALS,
     AirflowConfig,
+    CfdConfig,
     ContactConfig,
     DragConfig,
     FiberConfig,
@@ -62,6 +63,7 @@ __all__ = [
     "MATERIALS",
     "SHEAR_CORRECTION_CIRCLE",
     "AirflowConfig",
+    "CfdConfig",
     "ContactConfig",
     "DragConfig",
     "FiberConfig",

@@ -30,6 +30,7 @@ from vortexfiber.errors import ConfigError
 __all__ = [
     "MATERIALS",
     "AirflowConfig",
+    "CfdConfig",
     "ContactConfig",
     "DragConfig",
     "FiberConfig",
@@ -68,7 +69,9 @@ TangentialDragLaw = Literal["sqrt", "kase-matsuo"]
 SolverMode = Literal["static", "dynamic"]
 Continuation = Literal["load", "pseudo-transient"]
 StaticFrame = Literal["whirl", "laboratory"]
-Integrator = Literal["generalized-alpha", "midpoint"]
+Integrator = Literal["generalized-alpha", "midpoint", "energy-momentum"]
+CfdMeshSize = Literal["coarse", "medium", "fine"]
+CfdInlet = Literal["bore", "chamber"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -1046,8 +1049,11 @@ class SolverConfig(_Section):
         default="generalized-alpha",
         metadata=_choice(
             get_args(Integrator),
-            'Implicit time integrator of a dynamic run: "generalized-alpha" (Chung & Hulbert '
-            '1993, damping set by solver.rho_inf) or "midpoint" (implicit midpoint rule).',
+            'Implicit time integrator of a dynamic run (docs/dynamics.md): "generalized-alpha" '
+            "(Lie-group generalised-alpha, Arnold & Bruls 2007, with the Chung & Hulbert 1993 "
+            'parameters; damping set by solver.rho_inf), "midpoint" (implicit midpoint rule, '
+            'momentum-conserving) or "energy-momentum" (the midpoint rule with a discrete-'
+            "gradient correction that conserves energy and momenta). All are second order.",
         ),
     )
     rho_inf: float = _number(
@@ -1059,10 +1065,48 @@ class SolverConfig(_Section):
         le=1.0,
     )
     output_interval: float = _number(
-        1e-5,
+        5e-5,
         "s",
         "Time between stored states of a dynamic run. Must be <= solver.t_end.",
         gt=0.0,
+        le=10.0,
+    )
+    error_tolerance: float = _number(
+        2e-6,
+        "m",
+        "Local error per time step of a dynamic run that the adaptive step holds the node "
+        "positions to (an error indicator after Zienkiewicz & Xie 1991).",
+        gt=0.0,
+        le=1e-2,
+    )
+    release_offset: float = _number(
+        0.2e-3,
+        "m",
+        "Dynamic run: distance of the fibre tail from the spindle axis at the nip at release "
+        "(the fibre starts straight from there to the head in the spindle inlet; 0 puts it on "
+        "the axis, where a symmetric flow has nothing to deflect it).",
+        ge=0.0,
+        le=5e-3,
+    )
+    drive_head: bool = _flag(
+        False,
+        "Dynamic run: draw the fibre head into the spindle bore at process.delivery_speed "
+        "(the yarn's take-up); false holds the head at the inlet (the static model's clamp).",
+    )
+    flow_ramp_time: float = _number(
+        0.0,
+        "s",
+        "Dynamic run: the air forces rise smoothly (1 - cos) from zero over this time (a "
+        "time-dependent flow start); 0 releases the fibre into the established flow.",
+        ge=0.0,
+        le=1.0,
+    )
+    settle_time: float = _number(
+        1e-3,
+        "s",
+        "Dynamic run: stop once the fibre has wrapped and its wrap angles stayed within "
+        "0.5 deg (turns within 0.05) for this long; 0 always runs to solver.t_end.",
+        ge=0.0,
         le=10.0,
     )
 
@@ -1100,6 +1144,73 @@ class OutputConfig(_Section):
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class CfdConfig(_Section):
+    """The OpenFOAM case of the nozzle that 'vortexfiber cfd build' writes (docs/cfd.md)."""
+
+    _PATH: ClassVar[str] = "cfd"
+
+    mesh_size: CfdMeshSize = field(
+        default="coarse",
+        metadata=_choice(
+            get_args(CfdMeshSize),
+            'Mesh of the case: "coarse" (about 13k cells, a CI-sized case, seconds to minutes), '
+            '"medium" (about 57k) or "fine" (about 200k). Results depend strongly on the mesh '
+            "(docs/cfd.md); the cell count is stored with every imported field.",
+        ),
+    )
+    iterations: int = _integer(
+        500,
+        "",
+        "simpleFoam iterations. Patch flow rates settle within 0.5 % in 300-500 iterations on "
+        "the coarse mesh (convergence is judged by them; residuals may plateau on strong swirl).",
+        ge=10,
+        le=1_000_000,
+    )
+    inlet_length: float = _number(
+        1.5e-3,
+        "m",
+        "Length of the twisting chamber upstream of the jet plane (nozzle.jet_plane_z), up to "
+        "the open fibre inlet face (literature: jets 1-1.5 mm below the chamber top).",
+        gt=0.0,
+        le=0.05,
+    )
+    fibre_inlet: CfdInlet = field(
+        default="chamber",
+        metadata=_choice(
+            get_args(CfdInlet),
+            'The open fibre inlet in the chamber\'s upstream face. "chamber": the whole face is '
+            'open (converges in 300-500 iterations on the coarse mesh); "bore": a coaxial hole '
+            "of the spindle's bore diameter, the rest of the face a wall (closer to the narrow "
+            "inlet of a real nozzle; needs about 1000 iterations).",
+        ),
+    )
+    exhaust_gap: float = _number(
+        0.5e-3,
+        "m",
+        "Radial gap between the spindle's outer surface and the nozzle casing downstream of the "
+        "chamber: the casing radius is max(nozzle.chamber_diameter / 2, spindle radius + gap).",
+        gt=0.0,
+        le=0.02,
+    )
+    outlet_z: float = _number(
+        0.02,
+        "m",
+        "Axial position of the end of the domain, where the exhaust (the annulus round the "
+        "spindle) and the yarn passage (the bore) leave it; at most the spindle's length.",
+        gt=0.0,
+        le=0.1,
+    )
+    flow_tolerance: float = _number(
+        0.005,
+        "",
+        "Convergence test of a run: every patch flow rate changes by less than this fraction "
+        "of the jets' inflow over the last fifth of the iterations (at least 50).",
+        gt=0.0,
+        le=0.5,
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Scenario(_Section):
     """One simulation: the fibre, the nozzle geometry, the airflow and the numerics."""
 
@@ -1117,6 +1228,7 @@ class Scenario(_Section):
     mesh: MeshConfig = field(default_factory=MeshConfig, metadata=_section(MeshConfig))
     solver: SolverConfig = field(default_factory=SolverConfig, metadata=_section(SolverConfig))
     output: OutputConfig = field(default_factory=OutputConfig, metadata=_section(OutputConfig))
+    cfd: CfdConfig = field(default_factory=CfdConfig, metadata=_section(CfdConfig))
 
     def _check(self) -> None:
         if self.nozzle.chamber_diameter <= self.spindle.bore_diameter:

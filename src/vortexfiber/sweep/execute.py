@@ -268,7 +268,7 @@ def run_case(case_id: str, scenario: Scenario, folder: str) -> dict[str, Any]:
             return {**record, "status": "skipped", "wall_time_s": 0.0}
         (out / ERROR_NAME).unlink(missing_ok=True)
         try:
-            outputs = run(scenario, out, progress=False, echo=None)
+            outputs = run(scenario, out, progress=False, echo=None, report=False)
         except Exception as exc:
             # Any error of one case (a solver that fails, an unexpected bug) is that case's
             # result; the sweep goes on with the others.

@@ -1,0 +1,87 @@
+"""The dynamic run of the default scenario, release phase: files, time dimension, velocities.
+
+The release-to-wrap run is not complete (issue 4: the tail's strike on the chamber wall at
+about 0.55 ms); this runs the first 0.1 ms, where the fibre starts straight from the nip.
+"""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from vortexfiber.analysis.velocity import cylindrical_components
+from vortexfiber.cli import main
+from vortexfiber.results import read_result
+
+T_END = 1e-4
+
+
+@pytest.fixture(scope="module")
+def dynamic_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dynamic") / "out"
+    rc = main(
+        [
+            "run",
+            "-o",
+            str(out),
+            "--quiet",
+            "--set",
+            "solver.mode=dynamic",
+            "--set",
+            "mesh.elements=100",
+            "--set",
+            f"solver.t_end={T_END}",
+            "--set",
+            "solver.output_interval=1e-5",
+        ]
+    )
+    assert rc == 0
+    return out
+
+
+def test_dynamic_run_writes_time_series(dynamic_out):
+    summary = json.loads((dynamic_out / "summary.json").read_text())
+    for name in ("result.nc", "fiber.pvd", "velocity.png", "fiber.gif", "report.html"):
+        assert name in summary["files"]
+        assert (dynamic_out / name).stat().st_size > 0
+    assert summary["time_steps"] > 0
+    assert summary["simulated_time_s"] == pytest.approx(T_END)
+    ds = read_result(dynamic_out / "result.nc")
+    assert "time" in ds.dims and ds.sizes["time"] == 11
+    np.testing.assert_allclose(ds["time"].values, np.linspace(0.0, T_END, 11), atol=1e-12)
+    # ParaView: the collection's timesteps are the times
+    steps = ET.parse(dynamic_out / "fiber.pvd").getroot().iter("DataSet")
+    times = [float(e.get("timestep")) for e in steps]
+    np.testing.assert_allclose(times, ds["time"].values, atol=1e-15)
+
+
+def test_dynamic_run_starts_straight_at_rest_and_the_air_takes_the_tail(dynamic_out):
+    ds = read_result(dynamic_out / "result.nc")
+    x0 = ds["position"].isel(time=0).values
+    v = ds["velocity"].values
+    # straight line from the head (node 0) to the tail at the nip, 0.2 mm off the axis
+    chord = x0[-1] - x0[0]
+    off = np.cross(x0 - x0[0], chord / np.linalg.norm(chord))
+    assert np.max(np.linalg.norm(off, axis=1)) < 1e-9
+    assert np.hypot(x0[-1, 0], x0[-1, 1]) == pytest.approx(0.2e-3, rel=1e-9)
+    assert np.all(v[0] == 0.0)
+    # the head is held; the tail moves, downstream (+z) with the air's axial flow
+    assert np.all(v[:, 0] == 0.0)
+    assert v[-1, -1, 2] > 0.0
+    assert 0.1 < np.linalg.norm(v[-1, -1]) < 300.0
+
+
+def test_cylindrical_velocity_components_are_the_decomposition(dynamic_out):
+    ds = read_result(dynamic_out / "result.nc")
+    k = -1
+    x = ds["position"].values[k]
+    v = ds["velocity"].values[k]
+    r, t, a = cylindrical_components(x, v)
+    np.testing.assert_allclose(ds["velocity_radial"].values[k], r, atol=1e-12)
+    np.testing.assert_allclose(ds["velocity_tangential"].values[k], t, atol=1e-12)
+    np.testing.assert_allclose(ds["velocity_axial"].values[k], a, atol=1e-12)
+    speed2 = r**2 + t**2 + a**2
+    np.testing.assert_allclose(speed2, np.sum(v * v, axis=1), rtol=1e-12, atol=1e-20)
