@@ -5,10 +5,16 @@ equilibrium under a tip load, computed by vortexfiber and handed over as the tan
 theta(s)) and moves freely, without load or damping, for ``t_end``. The tip position is
 recorded at fixed sample times. This module sets PyElastica up as favourably as it allows:
 
-* Rod. ``CosseratRod.straight_rod`` in SI units with the given E, G, density and diameter
-  (PyElastica's own shear correction 27/28 and its physical rotary inertia rho I per element;
-  nothing scaled), then its node positions and element directors are overwritten with the bent
-  shape before the simulator is built. No damping, no external force: the release.
+* Rod. ``CosseratRod.straight_rod`` with the given E, G, density and diameter (PyElastica's own
+  shear correction 27/28 and its physical rotary inertia rho I per element; nothing scaled
+  away), built directly in the bent shape through its ``position`` and ``directors``
+  arguments (rest state straight: zero rest curvature). No damping, no external force: the
+  release. Units: PyElastica 1.0 refuses the fibre's SI values (``allocate`` asserts every
+  bend-matrix entry (EI, EI, GJ) above ``Tolerance.atol()`` = 2.2e-12, and the fibre's
+  GJ = 9e-13 N m^2 is below it), so the rod is built in the consistent scaled units of
+  ``pyelastica_cantilever._model`` (L = 1, EI = 1, rho A = 1 at the same L/d and G/E; time
+  unit sqrt(rho A L^4 / EI)). The dimensionless problem is identical, and results are
+  converted back to metres and seconds.
 * Clamp. ``OneEndFixedBC`` on node 0 and element 0, with the rod starting half an element
   behind the clamp (node 0 at s = -h/2, h = L / (n - 1/2)), so the clamped element's centre is
   the clamp point and the free length is exactly L (the second-order ``half_cell_clamp`` of
@@ -23,11 +29,10 @@ recorded at fixed sample times. This module sets PyElastica up as favourably as 
 * Time step. ``dt = dt_safety * dt_crit``, then shortened so that a whole number of steps fits
   one sample interval (the samples are then exact step times). dt_crit comes from
   ``pyelastica_cantilever.find_stable_dt`` (bisection on blow-up of undamped PositionVerlet)
-  on the same rod in its scaled units (L = 1, EI = 1, rho A = 1 at the same L/d, G/E and
-  element count), converted by the time scale sqrt(rho A L^4 / EI): the problem is the same
-  in dimensionless form, so its stability limit is the same in units of that time scale. The
-  limit is the element rotation-against-shear mode, dt_crit ~ d / (2 sqrt(alpha_c G / rho)).
-  The run itself confirms stability (the largest shear/stretch strain is reported).
+  on the same scaled rod. The limit is the element rotation-against-shear mode,
+  dt_crit ~ d / (2 sqrt(alpha_c G / rho)) (the bisection agrees to ~0.1 %), not the
+  stretching wave h / sqrt(E / rho). The run itself confirms stability (the largest
+  shear/stretch strain at the end is reported).
 * Timing. ``wall_time_s`` covers only the PositionVerlet loop (tip sampling included).
   Imports, the numba JIT warm-up (``pyelastica_cantilever._warm_up``), the dt search and
   building/finalizing the simulator are excluded and reported separately.
@@ -50,29 +55,34 @@ class _ReleaseSimulator(ea.BaseSystemCollection, ea.Constraints):
     pass
 
 
+def time_scale(*, length: float, diameter: float, density: float, E: float) -> float:
+    """sqrt(rho A L^4 / EI) in seconds: the time unit of the scaled model."""
+    area = math.pi * diameter**2 / 4.0
+    inertia = math.pi * diameter**4 / 64.0
+    return math.sqrt(density * area * length**4 / (E * inertia))
+
+
 def stable_dt(
     *, length: float, diameter: float, density: float, E: float, G: float, n_elements: int
 ) -> dict[str, float]:
-    """Largest stable undamped PositionVerlet step of the half-cell-clamped rod (seconds).
+    """Largest stable undamped PositionVerlet step of the half-cell-clamped rod.
 
     Returns
     -------
     dict
-        ``dt_crit`` (bisection, physical seconds), ``dt_shear_rotation`` (the formula
-        d / (2 sqrt(alpha_c G / rho))), ``dt_stretch`` (h / sqrt(E / rho)) and
-        ``time_scale`` sqrt(rho A L^4 / EI).
+        In seconds: ``dt_crit`` (bisection), ``dt_shear_rotation`` (the formula
+        d / (2 sqrt(alpha_c G / rho))), ``dt_stretch`` (h / sqrt(E / rho)) and ``time_scale``.
     """
-    area = math.pi * diameter**2 / 4.0
-    inertia = math.pi * diameter**4 / 64.0
-    time_scale = math.sqrt(density * area * length**4 / (E * inertia))
+    unit = time_scale(length=length, diameter=diameter, density=density, E=E)
     slenderness = length / diameter
+    # the load only shapes the 4000-step test window; stability is the linearised limit
     scaled = find_stable_dt(n_elements, slenderness, 2.0, True, G / E)
     p = _model(n_elements, slenderness, True, G / E)
     return {
-        "dt_crit": scaled * time_scale,
-        "dt_shear_rotation": diameter / (2.0 * math.sqrt(_ALPHA_C * G / density)),
-        "dt_stretch": p["dt_stretch"] * time_scale,
-        "time_scale": time_scale,
+        "dt_crit": scaled * unit,
+        "dt_shear_rotation": p["dt_shear_rotation"] * unit,
+        "dt_stretch": p["dt_stretch"] * unit,
+        "time_scale": unit,
     }
 
 
@@ -81,11 +91,10 @@ def bent_rod_state(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Node positions (3, n + 1) and directors (3, 3, n) of the half-cell rod in the x-y plane
     shape given by the tangent angle ``theta_nodes`` at arc lengths ``s_nodes`` (from the
-    clamp, theta(0) = 0)."""
+    clamp, theta(0) = 0); in the units of ``length``."""
     h = length / (n_elements - 0.5)
     spline = CubicSpline(s_nodes, theta_nodes)
-    s_centres = h * np.arange(n_elements)
-    theta = spline(s_centres)
+    theta = spline(h * np.arange(n_elements))  # element centres
     theta[0] = 0.0  # the clamped element, centred on the clamp
     c, s = np.cos(theta), np.sin(theta)
     directors = np.zeros((3, 3, n_elements))
@@ -134,11 +143,12 @@ def solve_pyelastica_release(
     Returns
     -------
     dict
-        times (k,), tip (k, 3) in m, steps, dt, dt_crit, dt_shear_rotation, dt_stretch,
-        wall_time_s, us_per_step, setup_time_s, dt_search_time_s, max_strain (largest
+        times (k,) in s, tip (k, 3) in m, steps, dt, dt_crit, dt_shear_rotation, dt_stretch
+        (s), wall_time_s, us_per_step, setup_time_s, dt_search_time_s, max_strain (largest
         |shear/stretch strain| at the end), finite.
     """
     _warm_up()
+    unit = time_scale(length=length, diameter=diameter, density=density, E=E)
     t_search = time.perf_counter()
     limits: dict[str, float] = {}
     if dt is None:
@@ -152,21 +162,21 @@ def solve_pyelastica_release(
     n_samples = round(t_end / sample_interval)
 
     t_setup = time.perf_counter()
-    h = length / (n_elements - 0.5)
+    p = _model(n_elements, length / diameter, True, G / E)  # scaled: L = 1, EI = 1, rho A = 1
+    positions, directors = bent_rod_state(s_nodes / length, theta_nodes, 1.0, n_elements)
     rod = ea.CosseratRod.straight_rod(
         n_elements,
-        np.array([-0.5 * h, 0.0, 0.0]),
+        positions[:, 0].copy(),
         np.array([1.0, 0.0, 0.0]),
         np.array([0.0, 1.0, 0.0]),
-        n_elements * h,
-        0.5 * diameter,
-        density,
-        youngs_modulus=E,
-        shear_modulus=G,
+        n_elements * p["h"],
+        p["radius"],
+        p["rho"],
+        youngs_modulus=p["E"],
+        shear_modulus=p["G"],
+        position=positions,
+        directors=directors,
     )
-    positions, directors = bent_rod_state(s_nodes, theta_nodes, length, n_elements)
-    rod.position_collection[...] = positions
-    rod.director_collection[...] = directors
     sim = _ReleaseSimulator()
     sim.append(rod)
     sim.constrain(rod).using(
@@ -174,6 +184,7 @@ def solve_pyelastica_release(
     )
     sim.finalize()
     stepper = ea.PositionVerlet()
+    dt_scaled = dt / unit
     setup_time = time.perf_counter() - t_setup
 
     tips = [rod.position_collection[:, -1].copy()]
@@ -181,11 +192,11 @@ def solve_pyelastica_release(
     t0 = time.perf_counter()
     for _ in range(n_samples):
         for _ in range(per_sample):
-            sim_time = stepper.step(sim, sim_time, dt)
+            sim_time = stepper.step(sim, sim_time, dt_scaled)
         tips.append(rod.position_collection[:, -1].copy())
     wall = time.perf_counter() - t0
     steps = n_samples * per_sample
-    tip = np.array(tips)
+    tip = length * np.array(tips)
     return {
         "times": sample_interval * np.arange(n_samples + 1),
         "tip": tip,
@@ -195,11 +206,12 @@ def solve_pyelastica_release(
         "dt_shear_rotation": limits.get("dt_shear_rotation"),
         "dt_stretch": limits.get("dt_stretch"),
         "dt_safety": dt_safety if limits else None,
+        "time_scale": unit,
         "wall_time_s": wall,
         "us_per_step": 1e6 * wall / steps,
         "setup_time_s": setup_time,
         "dt_search_time_s": dt_search_time,
-        "sim_time_s": float(sim_time),
+        "sim_time_s": float(sim_time) * unit,
         "max_strain": float(np.abs(rod.sigma).max()),
         "finite": bool(np.all(np.isfinite(tip))),
     }

@@ -5,9 +5,9 @@ inlet (the tail ``solver.release_offset`` off the axis at the nip) and at rest; 
 tail leaves the nip and the air takes it. The motion is integrated in the laboratory frame
 (:func:`vortexfiber.solvers.dynamic.solve_dynamic`) with drag from the air velocity relative
 to the moving fibre, the penalty contact with the spindle (with friction when
-``contact.friction_coefficient > 0``), the penalty contact with the chamber wall (a cylinder
-of ``nozzle.chamber_diameter``, :class:`~vortexfiber.geometry.chamber.ChamberWall`, same
-penalty) and the lumped segment inertia. The head is held at the
+``contact.friction_coefficient > 0``) and the lumped segment inertia; there is no chamber
+wall (the casing follows the spindle downstream, a surface this model does not have yet).
+The head is held at the
 inlet with its rotation about the spindle axis free (the yarn in the bore turns with the
 fibre; the static model holds that rotation only as the gauge of its rotating frame), or is
 drawn into the bore at the delivery speed (``solver.drive_head``).
@@ -18,10 +18,11 @@ on every cone section it covers stayed within 0.5 deg, and its turns within 0.05
 static model solves in its rotating frame (``solver.frame = "whirl"``).
 
 Known limitation (issue 4 is open): in the default scenario the tail passes the spindle tip
-at about 0.55 ms at some 100 m/s and strikes the chamber wall; the penalty contact then needs
-steps below 1e-8 s, which the run reports as a SolverError (``dt_min`` is 1 % of
-``solver.dt``) instead of crawling on. Runs of the release phase before that work; so do runs
-started from a given state (``initial``, velocities).
+at about 0.55 ms at some 100 m/s and, with no chamber wall to stop it, is flung out past the
+chamber radius; at about 0.75 ms the Newton iterations then need steps below 1e-8 s, which the
+run reports as a SolverError (``dt_min`` is 1 % of ``solver.dt``) instead of crawling on. Runs
+of the release phase before that work; so do runs started from a given state (``initial``,
+velocities).
 """
 
 from __future__ import annotations
@@ -36,8 +37,6 @@ import numpy as np
 from vortexfiber.analysis import wrap_metrics
 from vortexfiber.config import Scenario
 from vortexfiber.errors import ConfigError
-from vortexfiber.geometry.chamber import ChamberWall
-from vortexfiber.loads.contact import PenaltyContact
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import quat_exp, quat_mul
 from vortexfiber.solvers.dynamic import DynamicSettings, DynamicSolution, solve_dynamic
@@ -147,19 +146,6 @@ def solve_dynamic_scenario(
     model.fixed[0, 5] = False  # the head turns freely about the spindle axis
     model._ab = None
     p.drag.scale_with_load = True  # the load factor is the flow ramp
-    if p.contact is not None:
-        # the chamber wall: the whirling tail meets it (the static model's tail lies on the cone)
-        chamber = ChamberWall(0.5 * scenario.nozzle.chamber_diameter)
-        casing = PenaltyContact(
-            chamber,
-            radius=p.contact.radius,
-            stiffness=p.contact.stiffness,
-            smoothing=p.contact.smoothing,
-            friction=p.contact.friction,
-            slip_velocity=p.contact.slip_velocity,
-            name="chamber",
-        )
-        model.add_load(casing)
     start = release_state(p, sv.release_offset) if initial is None else initial
     head_v = None
     if sv.drive_head:

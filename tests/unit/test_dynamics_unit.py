@@ -1,5 +1,5 @@
-"""Pieces of the time integration: velocity derivatives of the loads, the chamber wall, the
-rotation Jacobian, the rotary-inertia tangent and bad input."""
+"""Pieces of the time integration: velocity derivatives of the loads, the rotation Jacobian,
+the rotary-inertia tangent and bad input."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import vortexfiber as vf
 from vortexfiber.errors import InputError
 from vortexfiber.flow.registry import make_flow
 from vortexfiber.geometry import paper_spindle
-from vortexfiber.geometry.chamber import ChamberWall
 from vortexfiber.loads.aero import AirDrag
 from vortexfiber.loads.contact import PenaltyContact
 from vortexfiber.rod.rotations import quat_exp, quat_mul, rotation_vectors
@@ -83,23 +82,6 @@ def test_friction_velocity_derivative_matches_finite_differences():
         np.testing.assert_allclose(
             terms.node_damping[i, :3, :3], fd[i, :3, i, :], atol=1e-6 * np.abs(fd).max()
         )
-
-
-def test_chamber_wall_distance_normal_and_hessian():
-    wall = ChamberWall(1.5e-3)
-    p = np.array([[0.3e-3, 0.4e-3, 1e-3], [1.2e-3, -0.5e-3, -4e-3], [1.6e-3, 0.1e-3, 0.0]])
-    d, n, h = wall.signed_distance(p)
-    np.testing.assert_allclose(d, 1.5e-3 - np.hypot(p[:, 0], p[:, 1]), rtol=1e-14)
-    eps = 1e-9
-    for k in range(3):
-        dp = np.zeros(3)
-        dp[k] = eps
-        d1, n1, _ = wall.signed_distance(p + dp)
-        d0, n0, _ = wall.signed_distance(p - dp)
-        np.testing.assert_allclose((d1 - d0) / (2 * eps), n[:, k], atol=1e-6)
-        np.testing.assert_allclose((n1 - n0) / (2 * eps), h[:, :, k], rtol=1e-5, atol=1e-3)
-    with pytest.raises(InputError, match="radius"):
-        ChamberWall(0.0)
 
 
 def test_left_jacobian_inverse_linearises_the_composition():
