@@ -52,6 +52,7 @@ __all__ = [
     "ScenarioProblem",
     "ScenarioRun",
     "build_problem",
+    "make_spindle",
     "graded_arc_length",
     "laid_back_shape",
     "solve_scenario",
@@ -122,7 +123,9 @@ def graded_arc_length(length: float, n: int, grading: float) -> np.ndarray:
     return s * (length / s[-1])
 
 
-def _make_spindle(s: Scenario) -> SolidOfRevolution:
+def make_spindle(s: Scenario) -> SolidOfRevolution:
+    """The spindle of a scenario: its ``spindle.profile`` or the paper's spindle (shared by the
+    fibre problem, the report and the CFD case, so all three see the same surface)."""
     sp = s.spindle
     if sp.profile:
         prof = np.array(sp.profile, dtype=float)
@@ -259,7 +262,7 @@ def build_problem(scenario: Scenario, *, base_dir: Path | None = None) -> Scenar
             "reached the spindle, so it is not a free-end fibre held in the yarn; use a longer "
             "fibre or a shorter nip-to-spindle distance"
         )
-    spindle = _make_spindle(s)
+    spindle = make_spindle(s)
     flow = _make_flow(s, spindle, base_dir)
     d = fp.diameter
     section = Section(

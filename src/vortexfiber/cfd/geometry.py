@@ -44,9 +44,9 @@ CORE_CORNER = 0.55
 def spindle_of(scenario: Scenario) -> SolidOfRevolution:
     """The scenario's spindle, exactly as the fibre problem builds it."""
     # one builder for the fibre problem and the CFD case, so the two see one spindle
-    from vortexfiber.scenario import _make_spindle
+    from vortexfiber.scenario import make_spindle
 
-    return _make_spindle(scenario)
+    return make_spindle(scenario)
 
 
 def fibre_reach(scenario: Scenario) -> tuple[float, float, float]:

@@ -139,9 +139,9 @@ def load_result(folder: str | Path) -> ResultData:
         notes.append("the result stores no scenario")
     if scenario is not None:
         # The one place that maps spindle settings to geometry (the run uses it too).
-        from vortexfiber.scenario import _make_spindle
+        from vortexfiber.scenario import make_spindle
 
-        spindle = _make_spindle(scenario)
+        spindle = make_spindle(scenario)
         is_paper = not scenario.spindle.profile
         diameter: float | None = float(fibre_properties(scenario.fiber).diameter)
     else:
