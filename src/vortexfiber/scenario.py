@@ -52,9 +52,9 @@ __all__ = [
     "ScenarioProblem",
     "ScenarioRun",
     "build_problem",
-    "make_spindle",
     "graded_arc_length",
     "laid_back_shape",
+    "make_spindle",
     "solve_scenario",
 ]
 
