@@ -57,7 +57,8 @@ BAD_OVERRIDES = [
     pytest.param(["airflow.model=grid", "airflow.file=nope.nc"], ["airflow.file", "nope.nc",
                  "not found"], id="missing-airflow-file"),
     pytest.param(["airflow.model=grid"], ["airflow.file", "grid"], id="grid-without-file"),
-    pytest.param(["solver.mode=dynamic"], ["solver.mode", "static"], id="dynamic-mode"),
+    pytest.param(["solver.mode=dynamic", "solver.dt=0.01"], ["solver.dt", "solver.t_end"],
+                 id="dynamic-step-longer-than-run"),
     pytest.param(["fiber.length"], ["KEY=VALUE"], id="no-equals-sign"),
 ]  # fmt: skip
 

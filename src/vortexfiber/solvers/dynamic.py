@@ -191,7 +191,6 @@ class StepContext:
     load_factor: Callable[[float], float]
     set_time: Callable[[float], None]
     fixed: np.ndarray  # (n, 6) bool
-    prescribed_velocity: np.ndarray  # (n, 3), m/s, for fixed translations
 
     def forces(
         self, state: RodState, t: float, velocities: np.ndarray | None
@@ -600,7 +599,6 @@ def solve_dynamic(
         load_factor=lf,
         set_time=set_time if set_time is not None else (lambda _t: None),
         fixed=fixed,
-        prescribed_velocity=pv,
     )
     integ = make_integrator(s.integrator, s.rho_inf)
     t = float(t0)
@@ -625,7 +623,12 @@ def solve_dynamic(
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=round(s.t_end * 1e3, 6), unit="ms", desc=f"{integ.name} dynamics")
+        bar = tqdm(
+            total=round(s.t_end * 1e3, 6),
+            desc=f"{integ.name}: simulated time",
+            bar_format="{desc} {n:.3f}/{total:.3f} ms |{bar}| {percentage:3.0f}% "
+            "[{elapsed}<{remaining}]",
+        )
 
     def store(st: RodState, vel: np.ndarray, tt: float) -> None:
         out_t.append(tt)
