@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import OptimizeWarning, curve_fit
 
+from vortexfiber.analysis.wrapping import _readonly
 from vortexfiber.errors import InputError, SolverError
 
 __all__ = [
@@ -295,11 +296,6 @@ FIT_MODELS: Mapping[str, FitModel] = {
 # --------------------------------------------------------------------------------------------
 # Fitting
 # --------------------------------------------------------------------------------------------
-
-
-def _readonly(a: FloatArray) -> FloatArray:
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)

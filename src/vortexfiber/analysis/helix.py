@@ -46,6 +46,7 @@ from vortexfiber.analysis.wrapping import (
     PAPER_WRAP_ANGLES_DEG,
     SurfaceOfRevolution,
     WrapMetrics,
+    _readonly,
     wrap_metrics,
 )
 from vortexfiber.errors import InputError
@@ -61,11 +62,6 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
-
-
-def _readonly(a: npt.NDArray[Any]) -> npt.NDArray[Any]:
-    a.setflags(write=False)
-    return a
 
 
 def _vector(name: str, value: npt.ArrayLike) -> FloatArray:
