@@ -32,3 +32,5 @@ class SolverError(VortexfiberError, RuntimeError):
     """A solve that did not converge; the message says where it stopped and what to change."""
 
     exit_code = 1
+    #: the last accepted state of a time integration that stopped (None otherwise)
+    state: object | None = None

@@ -232,6 +232,8 @@ def _solver_effort(res: ScenarioRun) -> dict[str, Any]:
             "simulated_time_s": t_sim,
             "wall_time_per_simulated_ms_s": res.wall_time / (1e3 * t_sim) if t_sim > 0 else None,
             "integrator": sol.integrator,
+            "wrap_statistics": res.diagnostics.get("wrap_statistics"),
+            "penalty_stiffness_walls": res.diagnostics.get("penalty_stiffness_walls"),
         }
     hist = sol.history
     return {
@@ -274,6 +276,7 @@ def _summary_data(
         "max_penetration_m": res.max_penetration,
         "allowed_penetration_m": p.allowed_penetration,
         "penetration_within_bound": bool(res.max_penetration <= p.allowed_penetration),
+        "max_casing_penetration_m": None if p.casing is None else res.max_casing_penetration,
         "penalty_stiffness": res.penalty_stiffness,
         **effort,
         "wall_time_s": res.wall_time,
@@ -355,6 +358,19 @@ def format_summary(scenario: Scenario, res: ScenarioRun, folder: Path | None = N
     )
     if isinstance(res.solution, DynamicSolution):
         lines.append(f"  dynamics: {res.solution.message}")
+        stats = res.diagnostics.get("wrap_statistics") or {}
+        means = stats.get("wrap_angle_mean_deg") or []
+        if any(m is not None for m in means):
+            parts = [
+                f"cone {i + 1} {m:.1f} +- {sd:.1f}"
+                for i, (m, sd) in enumerate(zip(means, stats["wrap_angle_std_deg"], strict=True))
+                if m is not None
+            ]
+            lines.append(
+                f"  over the last {1e3 * stats['window_s']:.3g} ms: wrap angle (mean +- std) "
+                + ", ".join(parts)
+                + f" deg; turns {stats['turns_mean']:.2f} +- {stats['turns_std']:.2f}"
+            )
     elif res.omega is not None:
         lines.append(
             f"  whirl rate: {res.omega:.4g} rad/s ({res.omega * _RPM_PER_RAD_S:,.0f} rpm), "
@@ -368,6 +384,11 @@ def format_summary(scenario: Scenario, res: ScenarioRun, folder: Path | None = N
         f"  largest penetration into the spindle: {1e6 * res.max_penetration:.2g} um, {ok} the "
         f"bound {1e6 * bound:.2g} um ({scenario.contact.penetration_fraction:g} fibre diameter)"
     )
+    if res.casing_gap is not None:
+        lines.append(
+            f"  casing: closest approach {1e6 * float(np.min(res.casing_gap)):.3g} um (gap, "
+            "< 0: penetration)"
+        )
     eff = _solver_effort(res)
     if "time_steps" in eff:
         per_ms = eff["wall_time_per_simulated_ms_s"]
@@ -530,6 +551,13 @@ def _write_result(path: Path, scenario: Scenario, res: ScenarioRun, keep: np.nda
     ds["gap"].attrs["long_name"] = (
         "gap between the fibre surface and the spindle surface (< 0: penetration)"
     )
+    if res.casing_gap is not None:
+        ds["casing_gap"] = (ds["gap"].dims, res.casing_gap[keep])
+        ds["casing_gap"].attrs.update(
+            units="m",
+            long_name="gap between the fibre surface and the nozzle casing (< 0: penetration)",
+        )
+        ds.attrs["max_casing_penetration_m"] = float(res.max_casing_penetration)
     write_netcdf(ds, path)
 
 
@@ -602,6 +630,8 @@ def _write_vtk(pvd: Path, res: ScenarioRun, keep: np.ndarray) -> list[Path]:
         "gap_m": res.gap[keep],
         "arc_length_m": arc,
     }
+    if res.casing_gap is not None:
+        point_data["casing_gap_m"] = res.casing_gap[keep]
     sol = res.solution
     if isinstance(sol, DynamicSolution):
         point_data["velocity_m_s"] = sol.velocities[keep]

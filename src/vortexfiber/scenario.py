@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +34,7 @@ from vortexfiber.errors import ConfigError
 from vortexfiber.flow.base import FlowField
 from vortexfiber.flow.nozzle import swirl_from_nozzle
 from vortexfiber.flow.registry import make_flow
-from vortexfiber.geometry import SolidOfRevolution, paper_spindle
+from vortexfiber.geometry import Casing, SolidOfRevolution, casing_profile, paper_spindle
 from vortexfiber.loads.aero import AirDrag
 from vortexfiber.loads.contact import PenaltyContact
 from vortexfiber.loads.drag import drag_per_length, make_drag_model
@@ -53,6 +53,7 @@ __all__ = [
     "ScenarioRun",
     "build_problem",
     "graded_arc_length",
+    "impact_stiffness",
     "laid_back_shape",
     "make_spindle",
     "solve_scenario",
@@ -77,6 +78,18 @@ class ScenarioProblem:
     free_length: float
     initial: RodState
     allowed_penetration: float
+    casing: Casing | None = None
+    casing_contact: PenaltyContact | None = None
+
+    def walls(self) -> list[PenaltyContact]:
+        """The penalty contacts of the fibre: spindle, then casing (those that are on)."""
+        return [c for c in (self.contact, self.casing_contact) if c is not None]
+
+    def casing_gaps(self, positions: np.ndarray) -> np.ndarray | None:
+        """Gap (m) between the fibre surface and the casing at each node; None without one."""
+        if self.casing is None:
+            return None
+        return self.casing.signed_distance(positions)[0] - 0.5 * self.fibre.diameter
 
 
 @dataclass
@@ -95,6 +108,28 @@ class ScenarioRun:
     wall_time: float
     penalty_stiffness: float
     diagnostics: dict = field(default_factory=dict)
+    #: gap (m) to the casing at each stored state and node (None without the casing wall)
+    casing_gap: np.ndarray | None = None
+
+    @property
+    def max_casing_penetration(self) -> float:
+        """Largest penetration (m) into the casing over the stored states (0 without it)."""
+        if self.casing_gap is None or self.casing_gap.size == 0:
+            return 0.0
+        return float(max(0.0, -np.min(self.casing_gap)))
+
+
+def wall_terms(
+    p: ScenarioProblem, state: RodState, velocities: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(contact force (n, 3) N of all walls, spindle gap (n,) m, casing gap (n,) m or None)
+    of one stored state: what the result files hold."""
+    rod = p.model.rod
+    force = np.zeros((rod.n_nodes, 3))
+    for wall in p.walls():
+        force += wall.evaluate(rod, state, 1.0, False, velocities).force[:, :3]
+    gap = p.spindle.signed_distance(state.positions)[0] - 0.5 * p.fibre.diameter
+    return force, gap, p.casing_gaps(state.positions)
 
 
 def graded_arc_length(length: float, n: int, grading: float) -> np.ndarray:
@@ -136,6 +171,33 @@ def make_spindle(s: Scenario) -> SolidOfRevolution:
         tip_edge_radius=sp.tip_edge_radius,
         cone_angles_deg=(float(sp.cone_angles_deg[0]), float(sp.cone_angles_deg[1])),
     )
+
+
+def impact_stiffness(linear_mass: float, s: Scenario, allowed: float) -> float:
+    """Penalty stiffness (N/m^2) that stops a fibre striking a wall at ``contact.impact_speed``
+    within the ``allowed`` penetration (m): the kinetic energy per length ``m' v^2 / 2`` taken
+    up by the penalty ``k x^2 / 2``."""
+    return linear_mass * (s.contact.impact_speed / allowed) ** 2
+
+
+def make_casing(s: Scenario) -> Casing | None:
+    """The nozzle casing of a scenario (``contact.casing``; None when off): the chamber wall,
+    then the wall at ``nozzle.exhaust_gap`` off the spindle (as the CFD case meshes it), its
+    corners rounded with the gap as radius."""
+    if not s.contact.casing:
+        return None
+    d = FibreProperties.from_config(s.fiber).diameter
+    if s.nozzle.exhaust_gap <= 2.0 * d:
+        raise ConfigError(
+            f"nozzle.exhaust_gap = {s.nozzle.exhaust_gap:g} m: the fibre ({d:g} m thick) does "
+            "not fit between spindle and casing; use a gap above two fibre diameters, or "
+            "contact.casing = false"
+        )
+    rc = 0.5 * s.nozzle.chamber_diameter
+    gap = s.nozzle.exhaust_gap
+    # corners rounded with the gap as radius: a fibre end sliding along the wall at 100 m/s
+    # is turned over the arc instead of being kicked at a sharp edge
+    return Casing(casing_profile(make_spindle(s).profile, rc, gap), fillet_radius=gap)
 
 
 def _make_flow(s: Scenario, spindle: SolidOfRevolution, base: Path | None) -> FlowField:
@@ -316,6 +378,10 @@ def build_problem(scenario: Scenario, *, base_dir: Path | None = None) -> Scenar
             slip_velocity=s.contact.friction_regularisation_velocity,
         )
         model.add_load(contact)
+    casing, casing_contact = make_casing(s), None
+    if s.contact.enabled and casing is not None and contact is not None:
+        casing_contact = replace(contact, wall=casing, name="casing contact", last_info={})
+        model.add_load(casing_contact)
     centrifugal = None
     if s.solver.frame == "whirl":
         centrifugal = CentrifugalLoad()
@@ -335,6 +401,8 @@ def build_problem(scenario: Scenario, *, base_dir: Path | None = None) -> Scenar
         free_length=free,
         initial=initial,
         allowed_penetration=allowed,
+        casing=casing,
+        casing_contact=casing_contact,
     )
 
 
@@ -410,16 +478,14 @@ def solve_scenario(
     sol.wall_time = time.perf_counter() - t0  # the whole solve, all penalty rounds
     steps = _output_steps(len(sol.positions), 200)
     rod = p.model.rod
-    drag_f, contact_f, gaps = [], [], []
+    drag_f, contact_f, gaps, casing_gaps = [], [], [], []
     for k in steps:
         st = RodState(sol.positions[k], sol.quaternions[k])
         drag_f.append(p.drag.evaluate(rod, st, 1.0, False).force[:, :3])
-        if p.contact is not None:
-            contact_f.append(p.contact.evaluate(rod, st, 1.0, False).force[:, :3])
-            gaps.append(p.contact.gaps(st.positions)[0])
-        else:
-            contact_f.append(np.zeros((rod.n_nodes, 3)))
-            gaps.append(p.spindle.signed_distance(st.positions)[0] - 0.5 * p.fibre.diameter)
+        f, g, gc = wall_terms(p, st)
+        contact_f.append(f)
+        gaps.append(g)
+        casing_gaps.append(gc)
     sol.positions = sol.positions[steps]
     sol.quaternions = sol.quaternions[steps]
     sol.load_factors = sol.load_factors[steps]
@@ -452,6 +518,7 @@ def solve_scenario(
         method=method,
         wall_time=time.perf_counter() - t0,
         penalty_stiffness=p.contact.stiffness if p.contact is not None else 0.0,
+        casing_gap=None if p.casing is None else np.array(casing_gaps),
     )
 
 

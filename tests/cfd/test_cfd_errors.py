@@ -77,8 +77,9 @@ def test_cfd_run_on_a_folder_that_is_no_case(tmp_path, cli) -> None:
 
 
 def test_cfd_build_with_settings_that_make_no_nozzle(tmp_path, cli) -> None:
-    rc, _, err = cli(["cfd", "build", "-o", str(tmp_path / "c"), "--set", "cfd.exhaust_gap=0.001"])
-    assert rc == 2 and "cfd.exhaust_gap" in err
+    out = str(tmp_path / "c")
+    rc, _, err = cli(["cfd", "build", "-o", out, "--set", "nozzle.exhaust_gap=0.001"])
+    assert rc == 2 and "nozzle.exhaust_gap" in err
     rc, _, err = cli(["cfd", "build", "-o", str(tmp_path / "c"), "--set", "cfd.outlet_z=0.05"])
     assert rc == 2 and "cfd.outlet_z" in err
     rc, _, err = cli(

@@ -1,7 +1,7 @@
 """The dynamic run of the default scenario, release phase: files, time dimension, velocities.
 
-The release-to-wrap run is not complete (issue 4: the run stops at about 0.75 ms, after the
-tail has passed the spindle tip); this runs the first 0.1 ms from the straight start.
+The first 0.1 ms from the straight start, through the command line (the release-to-wrap run
+is tests/verification/test_dynamic_release.py).
 """
 
 from __future__ import annotations

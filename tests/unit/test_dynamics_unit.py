@@ -132,3 +132,76 @@ def test_bad_settings_and_names_are_input_errors():
     )
     with pytest.raises(InputError, match="mass"):
         natural_modes(vf.Model(rod).clamp(0))
+
+
+def test_steps_reach_output_times_without_slivers():
+    """Steps land on the output times; the last two before one share what is left, so no
+    step is a sliver (a step of round-off size fails Newton on its own 1/h^2 floor)."""
+    from vortexfiber.solvers.dynamic import solve_dynamic
+
+    rod = vf.Rod(
+        np.column_stack([np.linspace(0, 1e-2, 6), np.zeros(6), np.zeros(6)]),
+        vf.Section.circular(diameter=D, E=9.9e9, G=0.075 * 9.9e9, density=1520.0),
+    )
+    model = vf.Model(rod).clamp(0)
+    dt, out = 3e-4, 1e-3  # 3.33 steps per output interval
+    sol = solve_dynamic(
+        model,
+        settings=DynamicSettings(t_end=3e-3, dt=dt, adaptive=False, output_interval=out),
+    )
+    np.testing.assert_allclose(sol.times, np.arange(4) * out, rtol=0, atol=1e-15)
+    steps = np.array([h.dt for h in sol.history if h.accepted])
+    assert steps.sum() == pytest.approx(3e-3, rel=1e-12)
+    assert steps.max() <= dt * (1 + 1e-12)
+    # 0.3, 0.3, then 0.2 + 0.2 to the output time (not 0.3, 0.3, 0.3, 0.1)
+    assert steps.min() >= 0.5 * dt
+    np.testing.assert_allclose(steps[:4], [dt, dt, 2e-4, 2e-4], rtol=1e-9)
+
+
+def test_twist_damping_terms_and_their_tangent():
+    from vortexfiber.solvers.dynamic import _relative_rotation, _twist_damping_terms
+
+    rng = np.random.default_rng(3)
+    n = 6
+    x = np.column_stack([np.linspace(0, 1e-3, n), 1e-5 * rng.standard_normal(n), np.zeros(n)])
+    q0 = np.array([quat_exp(0.3 * rng.standard_normal(3)) for _ in range(n)])
+    u0 = 0.2 * rng.standard_normal((n, 3))
+    q1 = np.array([quat_mul(quat_exp(u0[i]), q0[i]) for i in range(n)])
+    coef = rng.uniform(1.0, 2.0, n - 1)
+    cw, w_base = 7.0, rng.standard_normal((n, 3))
+
+    def moments(q):
+        u = _relative_rotation(q, q0)
+        return _twist_damping_terms(coef, x, w_base + cw * u, cw, u)
+
+    terms = moments(q1)
+    f = terms.force
+    # no forces; the moments of each element cancel (no net torque); a rigid spin does nothing
+    assert np.all(f[:, :3] == 0.0)
+    np.testing.assert_allclose(f[:, 3:].sum(axis=0), 0.0, atol=1e-12)
+    spin = _twist_damping_terms(coef, x, np.tile([1.0, 2.0, 3.0], (n, 1)), cw, u0)
+    np.testing.assert_allclose(spin.force, 0.0, atol=1e-12)
+    # bending rates (about axes normal to the chord) are not damped
+    t = np.diff(x, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    normal = np.cross(t[0], [0.0, 0.0, 1.0])
+    w_bend = np.zeros((n, 3))
+    w_bend[1] = 5.0 * normal / np.linalg.norm(normal)
+    bend = _twist_damping_terms(coef[:1], x[:2], w_bend[:2], cw, u0[:2])
+    assert abs(bend.force[0, 3:]).max() < 1e-12
+    # tangent against central differences of a spatial rotation of node 2
+    eps = 1e-7
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = eps
+        qp, qm = q1.copy(), q1.copy()
+        qp[2] = quat_mul(quat_exp(d), q1[2])
+        qm[2] = quat_mul(quat_exp(-d), q1[2])
+        fd = (moments(qp).force - moments(qm).force) / (2 * eps)
+        jac = terms.element_jacobian
+        # element 1 (nodes 1, 2): node 2 is its b node; element 2 (nodes 2, 3): its a node
+        np.testing.assert_allclose(fd[1, 3:], jac[1, 3:6, 9 + k], rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(fd[3, 3:], jac[2, 9:12, 3 + k], rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(
+            fd[2, 3:], jac[1, 9:12, 9 + k] + jac[2, 3:6, 3 + k], rtol=1e-6, atol=1e-8
+        )

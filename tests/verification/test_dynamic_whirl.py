@@ -8,6 +8,11 @@ centrifugal effects implicit in the motion), the drag of the air relative to the
 and the contact in the laboratory. Started from the static shape with the rigid-rotation
 velocities ``v = Omega e_z x x``, ``w = Omega e_z``, it must stay on the whirl: the same wrap
 angles and turns, and positions equal to the static shape turned by ``Omega t``.
+
+Without the casing (``contact.casing = false``): with it, the tail of this 100-element whirl
+rests on the casing in the penalty's soft onset and drifts 0.1-0.4 deg per ms (docs/dynamics.md);
+tests/verification/test_dynamic_release.py shows the release settling to the static whirl with
+the casing.
 """
 
 from __future__ import annotations
@@ -26,14 +31,21 @@ T_END = 1e-3  # about 2.3 turns of the whirl
 
 @pytest.fixture(scope="module")
 def whirl_and_dynamics():
-    static = apply_overrides(load_preset("mvs-viscose-19.4tex"), ["mesh.elements=100"])
+    static = apply_overrides(
+        load_preset("mvs-viscose-19.4tex"), ["mesh.elements=100", "contact.casing=false"]
+    )
     st = solve_scenario(static)
     omega = float(st.omega)
     x = st.solution.positions[-1]
     q = st.solution.quaternions[-1]
     ez = np.array([0.0, 0.0, 1.0])
     dyn = apply_overrides(
-        static, ["solver.mode=dynamic", f"solver.t_end={T_END}", "solver.output_interval=1e-4"]
+        static,
+        [
+            "solver.mode=dynamic",
+            f"solver.t_end={T_END}",
+            "solver.output_interval=1e-4",
+        ],
     )
     res = solve_dynamic_scenario(
         dyn,

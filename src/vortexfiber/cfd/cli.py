@@ -191,7 +191,7 @@ def _scenario_options(p: argparse.ArgumentParser, what: str) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a setting, e.g. --set cfd.exhaust_gap=0.0006 (repeatable)",
+        help="override a setting, e.g. --set nozzle.exhaust_gap=0.0006 (repeatable)",
     )
 
 

@@ -9,7 +9,7 @@ downstream, spindle tip at z = 0), in the meridian (r, z):
   solid between the bore radius ``r_b`` and the outer profile ``r_s(z)`` (the scenario's
   profile table, without its fillets and edge roundings: the tip is a blunt annular face from
   r_b to ``r_s(0)``); the bore is open to the yarn outlet at z_out;
-- the casing, radius ``R_w(z) = max(R_c, r_s(z) + cfd.exhaust_gap)``: the chamber wall, then a
+- the casing, radius ``R_w(z) = max(R_c, r_s(z) + nozzle.exhaust_gap)``: the chamber wall, then a
   wall that follows the spindle cone at the exhaust gap, open (the exhaust) at z_out;
 - ``nozzle.jet_count`` jets on the chamber wall at z = jet_plane_z, evenly spaced in angle from
   theta = 0, each a patch of the wall faces nearest to a ``jet_diameter`` square window.
@@ -23,7 +23,6 @@ point and every kink of the casing; each segment has uniform cells about ``h(z)`
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -31,7 +30,7 @@ import numpy as np
 
 from vortexfiber.config import Scenario
 from vortexfiber.errors import ConfigError
-from vortexfiber.geometry import SolidOfRevolution
+from vortexfiber.geometry import SolidOfRevolution, casing_profile
 
 __all__ = ["MESH_SIZES", "MeshResolution", "NozzleMeridian", "fibre_reach", "spindle_of"]
 
@@ -136,9 +135,9 @@ class NozzleMeridian:
                 f"nozzle.jet_plane_z - cfd.inlet_length = {z_in:g} m: the fibre inlet must lie "
                 "upstream of the spindle tip (z < 0)"
             )
-        if prof[0, 1] + s.cfd.exhaust_gap > rc:
+        if prof[0, 1] + s.nozzle.exhaust_gap > rc:
             raise ConfigError(
-                f"cfd.exhaust_gap = {s.cfd.exhaust_gap:g}: the spindle tip ({prof[0, 1]:g} m "
+                f"nozzle.exhaust_gap = {s.nozzle.exhaust_gap:g}: the spindle tip ({prof[0, 1]:g} m "
                 f"radius) plus the exhaust gap must fit in the chamber, radius "
                 f"nozzle.chamber_diameter / 2 = {rc:g} m"
             )
@@ -146,7 +145,7 @@ class NozzleMeridian:
             bore_radius=float(sp.bore_radius),
             profile=prof,
             chamber_radius=rc,
-            exhaust_gap=s.cfd.exhaust_gap,
+            exhaust_gap=s.nozzle.exhaust_gap,
             z_in=z_in,
             z_out=z_out,
             jet_count=n.jet_count,
@@ -173,22 +172,28 @@ class NozzleMeridian:
         """Outer spindle radius r_s(z) (m) for 0 <= z <= z_out."""
         return np.interp(z, self.profile[:, 0], self.profile[:, 1])
 
+    def casing_profile(self) -> np.ndarray:
+        """(z, R_w) breakpoints (m) of the casing from the tip to z_out (the fibre model's
+        :class:`~vortexfiber.geometry.Casing` is built from the same table)."""
+        return casing_profile(self.profile, self.chamber_radius, self.exhaust_gap)
+
     def casing_radius(self, z: np.ndarray | float) -> np.ndarray:
         """Casing radius R_w(z) (m): R_c upstream of the tip, max(R_c, r_s + gap) beyond."""
         zz = np.asarray(z, dtype=float)
-        rs = self.spindle_radius(np.clip(zz, 0.0, self.z_out))
+        cp = self.casing_profile()
         return np.where(
-            zz <= 0.0, self.chamber_radius, np.maximum(self.chamber_radius, rs + self.exhaust_gap)
+            zz <= 0.0, self.chamber_radius, np.interp(np.clip(zz, 0.0, self.z_out), *cp.T)
         )
 
     def casing_kinks(self) -> list[float]:
         """z (m) where the casing leaves the chamber radius to follow the spindle (or back)."""
+        cp = self.casing_profile()
+        at_rc = np.abs(cp[:, 1] - self.chamber_radius) <= 1e-12 * self.chamber_radius
         out = []
-        target = self.chamber_radius - self.exhaust_gap
-        p = self.profile
-        for (z0, r0), (z1, r1) in itertools.pairwise(p):
-            if (r0 - target) * (r1 - target) < 0.0:
-                out.append(float(z0 + (target - r0) * (z1 - z0) / (r1 - r0)))
+        for i in np.flatnonzero(at_rc):
+            nb = [j for j in (i - 1, i + 1) if 0 <= j < len(cp)]
+            if any(not at_rc[j] for j in nb):
+                out.append(float(cp[i, 0]))
         return out
 
     def chamber_wall_range(self) -> tuple[float, float]:

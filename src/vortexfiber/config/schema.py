@@ -676,6 +676,16 @@ class NozzleConfig(_Section):
         gt=0.0,
         le=0.1,
     )
+    exhaust_gap: float = _number(
+        0.5e-3,
+        "m",
+        "Radial gap between the spindle's outer surface and the nozzle casing downstream of the "
+        "chamber (the annular exhaust passage): the casing radius is "
+        "max(nozzle.chamber_diameter / 2, spindle radius + gap). The CFD case meshes this wall; "
+        "the fibre meets it when contact.casing is true.",
+        gt=0.0,
+        le=0.02,
+    )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -940,6 +950,26 @@ class ContactConfig(_Section):
         gt=0.0,
         lt=1.0,
     )
+    casing: bool = _flag(
+        True,
+        "Model contact with the nozzle casing too: the chamber wall (radius "
+        "nozzle.chamber_diameter / 2) and, downstream, the wall that follows the spindle at "
+        "nozzle.exhaust_gap; the same penalty law as the spindle. It keeps a fibre end flung "
+        "outwards in the chamber (dynamic runs).",
+    )
+    impact_speed: float = _number(
+        0.0,
+        "m/s",
+        "Dynamic runs: normal speed at which a fibre striking a wall (spindle or casing) is to "
+        "be stopped within the allowed penetration; the penalty stiffness is raised to "
+        "linear mass * (impact_speed / allowed penetration)^2 where that is stiffer than the "
+        "static one. 0 keeps the static stiffness (the default scenario's stops about 7 m/s "
+        "and lets the impacts of the release penetrate up to a fibre diameter, reported as "
+        "the largest penetration over time). Higher is stiffer and needs smaller time steps "
+        "during impacts.",
+        ge=0.0,
+        le=1000.0,
+    )
     friction_coefficient: float = _number(
         0.0,
         "",
@@ -1088,6 +1118,17 @@ class SolverConfig(_Section):
         ge=0.0,
         le=5e-3,
     )
+    twist_damping_ratio: float = _number(
+        1.0,
+        "",
+        "Dynamic run: damping ratio of the relative twist rate of neighbouring nodes (1 = "
+        "critical for each element's twist, 0 = none). A numerical device: torsion does not "
+        "matter to the wrap (the paper's assumption 3) and the damping does no work in rigid "
+        "motions, bending or equilibria, but without it the nearly free twist of a whirling "
+        "fibre end winds up to the 180 deg between two nodes that an element cannot represent.",
+        ge=0.0,
+        le=10.0,
+    )
     drive_head: bool = _flag(
         False,
         "Dynamic run: draw the fibre head into the spindle bore at process.delivery_speed "
@@ -1183,14 +1224,6 @@ class CfdConfig(_Section):
             "of the spindle's bore diameter, the rest of the face a wall (closer to the narrow "
             "inlet of a real nozzle; needs about 1000 iterations).",
         ),
-    )
-    exhaust_gap: float = _number(
-        0.5e-3,
-        "m",
-        "Radial gap between the spindle's outer surface and the nozzle casing downstream of the "
-        "chamber: the casing radius is max(nozzle.chamber_diameter / 2, spindle radius + gap).",
-        gt=0.0,
-        le=0.02,
     )
     outlet_z: float = _number(
         0.02,

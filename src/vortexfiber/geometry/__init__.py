@@ -6,7 +6,16 @@ the air is the interface that flow and contact code use (docs/CONVENTIONS.md).
 
 from __future__ import annotations
 
+from .casing import Casing, casing_profile
 from .revolution import AXIS_FLOOR, SolidOfRevolution
 from .spindle import SPINDLE_READINGS, Spindle, paper_spindle
 
-__all__ = ["AXIS_FLOOR", "SPINDLE_READINGS", "SolidOfRevolution", "Spindle", "paper_spindle"]
+__all__ = [
+    "AXIS_FLOOR",
+    "SPINDLE_READINGS",
+    "Casing",
+    "SolidOfRevolution",
+    "Spindle",
+    "casing_profile",
+    "paper_spindle",
+]

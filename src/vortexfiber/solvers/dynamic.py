@@ -181,6 +181,47 @@ def _inertia_terms(force: np.ndarray, c_trans: np.ndarray, c_rot: np.ndarray) ->
     return LoadTerms(force=-force, node_jacobian=jac)
 
 
+def twist_damping_coefficients(rod, inertia: np.ndarray, ratio: float) -> np.ndarray:
+    """Per-element coefficients ``c_e`` (N m s) of the twist-rate damping: ``ratio`` times
+    the critical damping ``2 sqrt(k_e J_e)`` of the element's relative twist, with
+    ``k_e = max(GJ, min EI) / l_e`` and ``J_e`` the reduced polar inertia of its two nodes."""
+    if ratio <= 0:
+        return np.zeros(rod.n_elements)
+    sec = rod.section
+    ei = sec.EI if isinstance(sec.EI, (int, float)) else min(sec.EI)
+    k = max(float(sec.GJ), float(ei)) / rod.lengths
+    j = inertia[:, 0]
+    j_red = j[:-1] * j[1:] / (j[:-1] + j[1:])
+    return 2.0 * ratio * np.sqrt(k * j_red)
+
+
+def _twist_damping_terms(
+    coef: np.ndarray, positions: np.ndarray, w: np.ndarray, cw: float, u_rot: np.ndarray
+) -> LoadTerms:
+    """Moments ``c_e ((w_b - w_a) . t) t`` on node a and their opposite on node b of every
+    element (t its unit chord): they damp the relative twist rate of neighbouring nodes and
+    nothing else (no force, no work in a rigid motion or in bending about the section axes).
+    The angular velocities depend on the step's rotation increments ``u_rot`` with the factor
+    ``cw`` (``dw = cw J_l^{-1}(u) dphi``); the chord's own change is left out of the tangent."""
+    n = len(positions)
+    chord = positions[1:] - positions[:-1]
+    t = chord / np.linalg.norm(chord, axis=1)[:, None]
+    rate = np.sum(t * (w[1:] - w[:-1]), axis=1)
+    m = (coef * rate)[:, None] * t
+    force = np.zeros((n, 6))
+    force[:-1, 3:] += m
+    force[1:, 3:] -= m
+    jinv = _left_jacobian_inverse(u_rot)
+    tt = (coef * cw)[:, None, None] * t[:, :, None] * t[:, None, :]
+    ja, jb = tt @ jinv[:-1], tt @ jinv[1:]
+    jac = np.zeros((n - 1, 12, 12))
+    jac[:, 3:6, 3:6] = -ja
+    jac[:, 3:6, 9:12] = jb
+    jac[:, 9:12, 3:6] = ja
+    jac[:, 9:12, 9:12] = -jb
+    return LoadTerms(force=force, element_jacobian=jac)
+
+
 @dataclass
 class StepContext:
     """What a step needs of the model, shared by the integrators."""
@@ -191,6 +232,7 @@ class StepContext:
     load_factor: Callable[[float], float]
     set_time: Callable[[float], None]
     fixed: np.ndarray  # (n, 6) bool
+    twist_damping: np.ndarray | None = None  # (ne,) N m s, or None
 
     def forces(
         self, state: RodState, t: float, velocities: np.ndarray | None
@@ -263,14 +305,16 @@ class GeneralizedAlpha:
         ca = (1 - self.alpha_m) / ((1 - self.alpha_f) * self.beta * h * h)
         cv = self.gamma / (self.beta * h)
         rot = _rotary_tangent(i_s, vdot[:, 3:], w, u[:, 3:], ca, cv) if tangent else ca * i_s
-        extra = _inertia_terms(inertia, ca * ctx.mass, rot)
+        extra = [_inertia_terms(inertia, ca * ctx.mass, rot)]
+        if ctx.twist_damping is not None:
+            extra.append(_twist_damping_terms(ctx.twist_damping, s1.positions, w, cv, u[:, 3:]))
         ctx.set_time(t + h)
         r, ab, terms = ctx.model.residual(
             s1,
             ctx.load_factor(t + h),
             tangent,
             v_new[:, :3],
-            extra=[extra],
+            extra=extra,
             velocity_factor=self.gamma / (self.beta * h),
         )
         return r, ab, terms, inertia
@@ -340,6 +384,10 @@ class Midpoint:
         extra = [_inertia_terms(inertia, c * ctx.mass, c * i_m)]
         if self.conserving:
             extra.append(self._correction(ctx, s0, s1, mid, u, i_m))
+        if ctx.twist_damping is not None:
+            extra.append(
+                _twist_damping_terms(ctx.twist_damping, mid.positions, vm[:, 3:], 1.0 / h, u[:, 3:])
+            )
         tm = t + 0.5 * h
         ctx.set_time(tm)
         r, ab, terms = ctx.model.residual(
@@ -450,6 +498,11 @@ class DynamicSettings:
     isotropic_rotary_inertia : give each segment its largest rotary inertia about every axis
         (None: for torsion-free sections only, where the twist carries no energy and its own
         tiny polar inertia would make it a stiff, gyroscopically driven DOF).
+    twist_damping : damping ratio of the relative twist rate of neighbouring nodes (0: none;
+        1: critical for each element's twist, see :func:`twist_damping_coefficients`). A
+        numerical device for fibres whose torsion does not matter (the paper's assumption 3):
+        it leaves rigid motions, bending and equilibria alone and keeps the nearly free twist
+        of a whirling fibre end from winding up to the 180 deg an element cannot represent.
     newton : Newton settings of each step.
     """
 
@@ -464,6 +517,7 @@ class DynamicSettings:
     output_interval: float | None = None
     max_steps: int = 1_000_000
     isotropic_rotary_inertia: bool | None = None
+    twist_damping: float = 0.0
     newton: NewtonSettings = field(
         default_factory=lambda: NewtonSettings(
             tolerance=1e-8, increment_tolerance=1e-10, max_iterations=12
@@ -479,6 +533,8 @@ class DynamicSettings:
                 raise InputError(f"dynamic {key} = {v!r}: must be a finite number > 0")
         if self.output_interval is not None and not self.output_interval > 0:
             raise InputError(f"output_interval = {self.output_interval!r}: must be > 0")
+        if not (math.isfinite(self.twist_damping) and 0.0 <= self.twist_damping <= 10.0):
+            raise InputError(f"twist_damping = {self.twist_damping!r}: must be in [0, 10]")
 
 
 @dataclass
@@ -599,6 +655,11 @@ def solve_dynamic(
         load_factor=lf,
         set_time=set_time if set_time is not None else (lambda _t: None),
         fixed=fixed,
+        twist_damping=(
+            twist_damping_coefficients(rod, inertia, s.twist_damping)
+            if s.twist_damping > 0
+            else None
+        ),
     )
     integ = make_integrator(s.integrator, s.rho_inf)
     t = float(t0)
@@ -651,6 +712,9 @@ def solve_dynamic(
             landing = next_out is not None and t + h_step >= next_out - 1e-9 * h_step
             if next_out is not None and landing:
                 h_step = next_out - t
+            elif next_out is not None and t + 2.0 * h_step > next_out:
+                # two equal steps to the output time, never a sliver of a step before it
+                h_step = 0.5 * (next_out - t)
             trial = _trial_state(state, integ.guess(v6, h_step), fixed, pv, h_step)
 
             def residual(st: RodState, tangent: bool, h_step=h_step, s0=state, vel=v6, tn=t):
@@ -673,11 +737,13 @@ def solve_dynamic(
                     )
                 )
                 if h_step <= s.dt_min * 1.0001:
-                    raise SolverError(
+                    failure = SolverError(
                         f"dynamic solve: Newton failed at t = {t:.6g} s with the smallest step "
                         f"{h_step:.3g} s ({res.reason}); lower solver.dt or check the model; "
                         f"last steps: {_recent(history)}"
                     )
+                    failure.state = state
+                    raise failure
                 h = max(s.dt_min, 0.25 * h_step)
                 continue
             v_new, err_nodes = integ.finish(ctx, state, v6, t, h_step, res.state)
