@@ -28,7 +28,7 @@ run: $(STAMP)
 	$(BIN)/vortexfiber run -o $(OUT)
 
 test: $(STAMP) lint typecheck browser openfoam
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=12
 
 # The CFD tests (tests/cfd) build and run an OpenFOAM case: install Debian's openfoam (v1912,
 # about 450 MB with Open MPI) when /usr/share/openfoam is absent (docs/cfd.md).

@@ -117,7 +117,7 @@ def test_vtk_series_parses(default_run, summary) -> None:
         assert piece is not None
         assert int(piece.attrib["NumberOfPoints"]) == n_nodes
         names = {a.attrib["Name"] for a in vtp.findall("./PolyData/Piece/PointData/DataArray")}
-        assert names == {"contact_force_N", "drag_force_N", "gap_m", "arc_length_m"}
+        assert names == {"contact_force_N", "drag_force_N", "gap_m", "casing_gap_m", "arc_length_m"}
     assert len(list(out.glob("fiber_*.vtp"))) == len(sets)
 
 
