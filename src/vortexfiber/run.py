@@ -654,6 +654,7 @@ def _write_figure(path: Path, scenario: Scenario, res: ScenarioRun) -> None:
         title=title,
         path=path,
         extra_text=_figure_text(scenario, res),
+        casing_profile=None if res.problem.casing is None else res.problem.casing.profile,
     )
 
 

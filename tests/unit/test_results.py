@@ -530,3 +530,19 @@ def test_tangent_matches_rod_convention(rng: np.random.Generator) -> None:
     q = rng.normal(size=(4, 6, 4))
     d1 = quaternions_to_matrices(as_quaternions(q))[..., :, 0]
     np.testing.assert_allclose(tangents_from_quaternions(q), d1, rtol=0, atol=1e-15)
+
+
+def test_plot_trajectory_draws_the_casing() -> None:
+    pos, profile = wrapped_fibre()
+    casing = np.array([[0.0, 1.5e-3], [2.55e-3, 1.5e-3], [5.25e-3, 1.98e-3]])
+    fig = plot_trajectory(pos, profile, casing_profile=casing)
+    mer = fig.axes[2]
+    lines = [ln for ln in mer.get_lines() if ln.get_linestyle() == "-."]
+    assert len(lines) == 1
+    zc, rc = lines[0].get_data()
+    # in mm, run on as cylinders to the view's ends
+    np.testing.assert_allclose(rc[1:-1], casing[:, 1] * 1e3)
+    assert rc[0] == rc[1] and rc[-1] == rc[-2]
+    assert zc[0] <= mer.get_xlim()[0] and zc[-1] >= mer.get_xlim()[1]
+    labels = [t.get_text() for t in fig.axes[5].get_legend().get_texts()]
+    assert "nozzle casing (meridian view)" in labels

@@ -97,6 +97,7 @@ def plot_trajectory(
     extra_text: str | None = None,
     color_by: Literal["arc_length", "H"] = "arc_length",
     dpi: int = 150,
+    casing_profile: npt.ArrayLike | None = None,
 ) -> Figure:
     """Draw a fibre configuration on the spindle.
 
@@ -128,6 +129,9 @@ def plot_trajectory(
         Colour the fibre by arc length along the deformed fibre or by H = z.
     dpi : int, optional
         Resolution of the saved PNG. Default 150.
+    casing_profile : array_like, shape (k, 2), optional
+        The nozzle casing's (z, R_w) points in m (``Casing.profile``), drawn in the meridian
+        view as a dash-dot line, continued as cylinders beyond its ends.
 
     Returns
     -------
@@ -331,6 +335,12 @@ def plot_trajectory(
         elif zs is not None and rs is not None:
             ax_mer.fill_between(zs, 0.0, rs, color=_SPINDLE_FACE, alpha=0.35, lw=0, zorder=2)
             ax_mer.plot(zs, rs, color=_SPINDLE_EDGE, lw=0.8, zorder=2)
+    if casing_profile is not None:
+        cp = np.asarray(casing_profile, dtype=float).reshape(-1, 2) * _MM
+        zc = np.concatenate([[min(z_lo, cp[0, 0])], cp[:, 0], [max(z_hi, cp[-1, 0])]])
+        rc = np.concatenate([[cp[0, 1]], cp[:, 1], [cp[-1, 1]]])
+        ax_mer.plot(zc, rc, color=_SPINDLE_EDGE, lw=1.0, ls="-.", zorder=3)
+        r_top = max(r_top, float(np.max(np.interp([z_lo, z_hi], zc, rc))))
     mer = LineCollection(_segments(np.column_stack([z, r])), zorder=4, **line_kw)
     mer.set_array(cseg)
     ax_mer.add_collection(mer)
@@ -406,6 +416,9 @@ def plot_trajectory(
                               label="spindle outline at z (end view)"))  # fmt: skip
         if closed:
             handles.append(Line2D([], [], color=_SPINDLE_EDGE, lw=0.7, label="bore (end view)"))
+    if casing_profile is not None:
+        handles.append(Line2D([], [], color=_SPINDLE_EDGE, lw=1.0, ls="-.",
+                              label="nozzle casing (meridian view)"))  # fmt: skip
     info = fig.add_subplot(info_ax)
     info.axis("off")
     info.legend(handles=handles, loc="upper left", frameon=False, fontsize=9)
