@@ -1,9 +1,9 @@
 """Mesh study of the default scenario: the wrapped fibre does not depend on the element count.
 
 Acceptance of the scenario issue: the wrap angles change by less than 0.5 deg when the element
-count doubles, from the default 400 elements to 800. Cone 2 holds little fibre in contact (the
-tail lifts off past the cone break: 9 and 19 segments, about 0.8 mm), which is why the default
-mesh is this fine; at 150 -> 300 elements its angle still moves by 0.8 deg.
+count doubles, from the default 400 elements to 800. (Before the casing wall, when the tail
+lifted off past the cone break and cone 2 held only about 0.8 mm of fibre, this is what made
+the default mesh this fine: at 150 -> 300 elements the cone-2 angle moved by 0.8 deg.)
 """
 
 from __future__ import annotations
