@@ -14,6 +14,8 @@ that failed); no traceback.
     vortexfiber flow import SRC -o FIELD.nc [options]   # CFD result -> grid field (docs/cfd.md)
     vortexfiber cfd build [SCENARIO.toml] -o CASE [--cells N | --mesh-size S]
     vortexfiber cfd run CASE [--parallel N] [--iterations N]
+    vortexfiber measure IMAGE [IMAGE ...] -o OUT [--pixel-size UM] [--yarn-axis auto|DEG]
+    vortexfiber measure --render RUN -o OUT   # a run's wrapper helix, rendered and measured
 """
 
 from __future__ import annotations
@@ -260,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     from vortexfiber.cfd.cli import add_commands
 
     add_commands(sub)  # flow import, cfd build, cfd run
+    from vortexfiber.measure.cli import add_commands as add_measure
+
+    add_measure(sub)  # measure
     return p
 
 

@@ -50,7 +50,9 @@ def as_grey(pixels: npt.ArrayLike, name: str = "image") -> FloatArray:
     if g.ndim == 3:
         g = g @ np.array([0.2125, 0.7154, 0.0721])
     if min(g.shape) < 32:
-        raise InputError(f"{name}: the image is {g.shape[1]} x {g.shape[0]} px; need 32 x 32 at least")
+        raise InputError(
+            f"{name}: the image is {g.shape[1]} x {g.shape[0]} px; need 32 x 32 at least"
+        )
     return g
 
 
@@ -77,13 +79,17 @@ def read_image(path: str | os.PathLike[str]) -> FloatArray:
         pixels = iio.imread(p)
     except Exception as exc:  # the decoders raise many types for a damaged file
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InputError(f"image {p} cannot be read (damaged or not a {p.suffix} file): {first}")\
-            from None  # fmt: skip
+        raise InputError(
+            f"image {p} cannot be read (damaged or not a {p.suffix} file): {first}"
+        ) from None
     return as_grey(pixels, name=f"image {p}")
 
 
-def write_image(path: str | os.PathLike[str], grey: npt.ArrayLike, bits: int = 8) -> Path:
-    """Write grey levels in [0, 1] as an 8- or 16-bit grey PNG or TIFF (by the suffix)."""
+def write_image(
+    path: str | os.PathLike[str], grey: npt.ArrayLike, bits: int = 8, extension: str | None = None
+) -> Path:
+    """Write grey levels in [0, 1] as an 8- or 16-bit grey PNG or TIFF (by the suffix, or by
+    ``extension`` such as ``".png"``)."""
     require_skimage()
     import imageio.v3 as iio
 
@@ -93,5 +99,8 @@ def write_image(path: str | os.PathLike[str], grey: npt.ArrayLike, bits: int = 8
     top = 255 if bits == 8 else 65535
     data = np.rint(g * top).astype(np.uint8 if bits == 8 else np.uint16)
     p = Path(path)
-    iio.imwrite(p, data)
+    if extension is None:
+        iio.imwrite(p, data)
+    else:
+        iio.imwrite(p, data, extension=extension)
     return p

@@ -172,7 +172,7 @@ def fit_axial_mixture(
     pi_c, pi_w, pi_u = 0.3, 0.5, 0.2
     converged = False
     it = 0
-    for it in range(1, max_iter + 1):  # noqa: B007 - the count is kept
+    for it in range(1, max_iter + 1):
         fc = pi_c * _vm_pdf(x, mu_c, k_c)
         fw = pi_w * _vm_pdf(x, mu_w, k_w)
         fu = np.full_like(x, pi_u / (2.0 * math.pi))

@@ -313,8 +313,11 @@ class ImageMeasurement:
                 "wrapper_spread_deg": m.wrap_spread_deg,
                 "core_angle_deg": abs(m.core_angle_deg),
                 "core_spread_deg": m.core_spread_deg,
-                "weights": {"core": m.weight_core, "wrapper": m.weight_wrap,
-                            "uniform": m.weight_uniform},  # fmt: skip
+                "weights": {
+                    "core": m.weight_core,
+                    "wrapper": m.weight_wrap,
+                    "uniform": m.weight_uniform,
+                },
                 "em_iterations": m.iterations,
                 "converged": m.converged,
             },
@@ -421,7 +424,7 @@ def measure_image(
     tu = rel[use].astype(np.float64)
     tile_len = st.tile_length * 2.0 * r
     s_lo, s_hi = float(su.min()), float(su.max())
-    n_along = max(1, int(math.floor((s_hi - s_lo) / tile_len)))
+    n_along = max(1, (math.floor((s_hi - s_lo) / tile_len)))
     start = 0.5 * (s_lo + s_hi) - 0.5 * n_along * tile_len
     ia = np.floor((su - start) / tile_len).astype(np.int64)
     ib = (tu >= 0).astype(np.int64)
@@ -470,7 +473,7 @@ def measure_image(
     core = mix.core_angle_deg
     core_hand = "" if abs(core) < 0.05 else ("S" if core > 0 else "Z")
     # a sparse grid for the overlay
-    step = max(4, int(round(2.5 * rho)))
+    step = max(4, round(2.0 * r / 30.0))
     g = np.zeros(use.shape, dtype=bool)
     g[::step, ::step] = True
     gsel = g & use

@@ -191,9 +191,7 @@ def _ribbons(q: FloatArray, width: float, coverage: float, rng: np.random.Genera
     return (np.searchsorted(e, q, side="right") % 2 == 1).astype(np.float64)
 
 
-def _hairs(
-    spec: YarnSpec, rng: np.random.Generator, s_range: tuple[float, float]
-) -> FloatArray:
+def _hairs(spec: YarnSpec, rng: np.random.Generator, s_range: tuple[float, float]) -> FloatArray:
     """Hairy fibres: curved lines from the edges outwards, as an intensity image in [0, 1]."""
     rows, cols = spec.shape
     out = np.zeros((rows, cols))

@@ -112,7 +112,7 @@ def _fold_deg(a: float) -> float:
     return a
 
 
-def _robust_line(s: FloatArray, t: FloatArray) -> tuple[float, float, FloatArray]:
+def _robust_line(s: FloatArray, t: FloatArray) -> tuple[float, float, npt.NDArray[np.bool_]]:
     """Line t = c0 + c1 s: Siegel's repeated medians, then least squares on the points within
     3 scaled MADs (at least 1 px) of it; (c0, c1, inlier mask)."""
     from scipy.stats import siegelslopes
@@ -187,7 +187,7 @@ def _edges(
     dt = 0.5
     t = np.arange(-t_half, t_half + dt, dt)
     ds = np.linspace(-strip, strip, 15)
-    guard = int(math.ceil(3.0 * deriv_sigma / dt))
+    guard = math.ceil(3.0 * deriv_sigma / dt)
     pts: list[tuple[float, float, float]] = []
     for s0 in stations:
         ss = s0 + ds[:, None]
@@ -265,7 +265,7 @@ def find_yarn(
     centre = np.array([xs.mean(), ys.mean()])
     if axis_angle_deg is None:
         cov = np.cov(np.vstack([xs - centre[0], ys - centre[1]]))
-        evals, evecs = np.linalg.eigh(cov)
+        _, evecs = np.linalg.eigh(cov)
         v = evecs[:, 1]
         theta = math.atan2(v[1], v[0])
     else:
@@ -296,8 +296,11 @@ def find_yarn(
             if keep.sum() < max(5, 0.4 * sel.sum()):
                 raise InputError("no yarn found: the region's edges are not straight lines")
             lines.append((c0, c1))
-            kept.append(np.column_stack([pts[sel][keep], np.abs(pts[sel, 1][keep] -
-                                         (c0 + c1 * pts[sel, 0][keep]))]))  # fmt: skip
+            kept.append(
+                np.column_stack(
+                    [pts[sel][keep], np.abs(pts[sel, 1][keep] - (c0 + c1 * pts[sel, 0][keep]))]
+                )
+            )
         (c0m, c1m), (c0p, c1p) = lines
         if abs(math.atan(c1p) - math.atan(c1m)) > math.radians(5.0):
             raise InputError(
