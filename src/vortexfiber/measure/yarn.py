@@ -127,8 +127,9 @@ def _robust_line(s: FloatArray, t: FloatArray) -> tuple[float, float, npt.NDArra
     return c0, c1, keep
 
 
-def _segment(img: FloatArray, polarity: str) -> tuple[FloatArray, str, float, float]:
-    """Mask of the yarn on a reduced image; (mask, polarity, scale factor, separation)."""
+def _segment(img: FloatArray, polarity: str) -> tuple[FloatArray, str, float, float, float]:
+    """Mask of the yarn on a reduced image; (mask, polarity, scale factor, separation,
+    contrast between the two classes' means)."""
     require_skimage()
     from skimage import filters, measure, morphology, transform
 
@@ -161,7 +162,7 @@ def _segment(img: FloatArray, polarity: str) -> tuple[FloatArray, str, float, fl
     sizes = np.bincount(lab.ravel())
     sizes[0] = 0
     mask = ndimage.binary_fill_holes(lab == int(np.argmax(sizes)))
-    return mask.astype(np.float64), polarity, f, separation
+    return mask.astype(np.float64), polarity, f, separation, abs(m1 - m0)
 
 
 def _edges(
@@ -171,8 +172,10 @@ def _edges(
     radius: float,
     deriv_sigma: float,
     sign: float,
+    min_step: float,
 ) -> tuple[FloatArray, tuple[float, float]]:
-    """Sub-pixel edge points (s, t, side) along profiles across the axis."""
+    """Sub-pixel edge points (s, t, side) along profiles across the axis; a point needs a grey
+    step of at least ``min_step`` (the derivative's peak times sqrt(2 pi) deriv_sigma)."""
     rows, cols = img.shape
     a = np.array([math.cos(theta), math.sin(theta)])
     n = np.array([-math.sin(theta), math.cos(theta)])
@@ -209,6 +212,8 @@ def _edges(
                 continue
             idx = np.flatnonzero(win)
             k = int(idx[np.argmax(score[idx])])
+            if score[k] / dt * math.sqrt(2.0 * math.pi) * deriv_sigma < min_step:
+                continue
             if k <= 0 or k >= t.size - 1 or not ok_cols[k - 1] or not ok_cols[k + 1]:
                 continue
             y0, y1, y2 = score[k - 1], score[k], score[k + 1]
@@ -253,7 +258,7 @@ def find_yarn(
     if polarity not in ("auto", "bright", "dark"):
         raise InputError(f"polarity must be auto, bright or dark; got {polarity!r}")
     rows, cols = img.shape
-    mask, pol, f, separation = _segment(img, polarity)
+    mask, pol, f, separation, contrast = _segment(img, polarity)
     if separation < 0.5:
         raise InputError(
             f"no yarn found: yarn and background are not two distinct grey levels (Otsu "
@@ -283,7 +288,7 @@ def find_yarn(
     pts = np.zeros((0, 3))
     s_range = (0.0, 0.0)
     for _ in range(passes):
-        pts, s_range = _edges(img, centre, theta, radius, edge_sigma, sign)
+        pts, s_range = _edges(img, centre, theta, radius, edge_sigma, sign, 0.25 * contrast)
         lines = []
         kept = []
         for side in (-1.0, 1.0):

@@ -94,6 +94,26 @@ def _figure_text(an: ReportAnalysis) -> str:
     return "\n".join(lines)
 
 
+def _measure_overlay_uri(measured: object, angles: MeasuredAngles | None) -> str | None:
+    """The overlay beside a measurements.csv that ``vortexfiber measure`` wrote, as a data URI."""
+    if angles is None or isinstance(measured, MeasuredAngles) or measured is None:
+        return None
+    from vortexfiber.measure.outputs import CSV_MARK, OVERLAY_NAME
+
+    if not (angles.comments and angles.comments[0].startswith(CSV_MARK)):
+        return None
+    png = Path(os.fspath(measured)).parent / OVERLAY_NAME  # type: ignore[arg-type]
+    try:
+        raw = png.read_bytes()
+    except OSError:
+        return None
+    if not raw.startswith(b"\x89PNG\r\n\x1a\n"):
+        return None
+    import base64
+
+    return "data:image/png;base64," + base64.b64encode(raw).decode("ascii")
+
+
 def write_report(
     source: PathLike,
     out_html: PathLike | None = None,
@@ -173,6 +193,9 @@ def write_report(
     }
     if angles is not None:
         figs["measured"] = figure_data_uri(measured_figure(an))
+        overlay = _measure_overlay_uri(measured, angles)
+        if overlay is not None:  # the CSV came from 'vortexfiber measure'
+            figs["overlay"] = overlay
     page = render_page(data, an, figs)
     try:
         report.parent.mkdir(parents=True, exist_ok=True)

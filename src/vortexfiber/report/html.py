@@ -36,6 +36,8 @@ th { background: #f1f3f5; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 figure { margin: 1em 0; }
 figure img { max-width: 100%; height: auto; border: 1px solid #e2e2e2; }
+.side-by-side { display: flex; flex-wrap: wrap; gap: 1em; align-items: flex-start; }
+.side-by-side figure { flex: 1 1 28em; margin: 0; }
 figcaption { font-size: 0.88em; color: #444; margin-top: 0.3em; }
 pre { background: #f7f7f7; border: 1px solid #e2e2e2; padding: 0.8em; overflow-x: auto;
   font-size: 0.82em; max-height: 40em; }
@@ -369,7 +371,7 @@ def _wrap_section(an: ReportAnalysis) -> str:
     )
 
 
-def _measured_section(an: ReportAnalysis, uri: str | None) -> str:
+def _measured_section(an: ReportAnalysis, uri: str | None, overlay: str | None = None) -> str:
     m = an.measured
     if m is None:
         return (
@@ -450,8 +452,9 @@ def _measured_section(an: ReportAnalysis, uri: str | None) -> str:
             "micrograph should match is a modelling question: the yarn surface shows the angle "
             "to the yarn axis; the paper compares with its wrap angles on the cone.</p>"
         )
+    figs = []
     if uri is not None:
-        parts.append(
+        figs.append(
             _figure(
                 uri,
                 "measured wrapping angles per bobbin",
@@ -460,6 +463,21 @@ def _measured_section(an: ReportAnalysis, uri: str | None) -> str:
                 " and the simulated and paper angles (lines).",
             )
         )
+    if overlay is not None:
+        figs.append(
+            _figure(
+                overlay,
+                "the measured images with the yarn axis, edges and fibre orientations",
+                "The images as <code>vortexfiber measure</code> read them (its overlay.png): "
+                "yarn axis (dashed), edges (solid), the band used (dotted), fibre orientations "
+                "coloured by their corrected angle to the axis, and each tile's reading "
+                "(docs/measure.md).",
+            )
+        )
+    if len(figs) == 2:
+        parts.append('<div class="side-by-side">' + "".join(figs) + "</div>")
+    else:
+        parts.extend(figs)
     return "".join(parts)
 
 
@@ -489,7 +507,8 @@ def render_page(
         The result and its analysis.
     figures : dict
         Data URIs: ``trajectory``, ``velocity``, ``helix`` and, with measurements,
-        ``measured``.
+        ``measured``; ``overlay`` (the overlay of ``vortexfiber measure``) when the
+        measurements came from it.
     """
     name = data.dataset.attrs.get("scenario_name") or data.summary.get("scenario") or "scenario"
     now = datetime.now(UTC).isoformat(timespec="seconds")
@@ -519,7 +538,7 @@ def render_page(
         (
             "measured",
             "Measured wrapping angles (paper sec. 4)",
-            _measured_section(an, figures.get("measured")),
+            _measured_section(an, figures.get("measured"), figures.get("overlay")),
         ),
         ("scenario", "Scenario", f"<pre>{_e(data.scenario_text or '(not stored)')}</pre>"),
         ("software", "Software", _software_section(data)),
