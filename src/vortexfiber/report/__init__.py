@@ -94,7 +94,9 @@ def _figure_text(an: ReportAnalysis) -> str:
     return "\n".join(lines)
 
 
-def _measure_overlay_uri(measured: object, angles: MeasuredAngles | None) -> str | None:
+def _measure_overlay_uri(
+    measured: PathLike | MeasuredAngles | None, angles: MeasuredAngles | None
+) -> str | None:
     """The overlay beside a measurements.csv that ``vortexfiber measure`` wrote, as a data URI."""
     if angles is None or isinstance(measured, MeasuredAngles) or measured is None:
         return None
@@ -102,7 +104,7 @@ def _measure_overlay_uri(measured: object, angles: MeasuredAngles | None) -> str
 
     if not (angles.comments and angles.comments[0].startswith(CSV_MARK)):
         return None
-    png = Path(os.fspath(measured)).parent / OVERLAY_NAME  # type: ignore[arg-type]
+    png = Path(measured).parent / OVERLAY_NAME
     try:
         raw = png.read_bytes()
     except OSError:
