@@ -436,19 +436,21 @@ def measure_image(
     if not good.any():
         raise InputError(f"{name}: no wrapper fibres found on the yarn")
     cut = st.min_tile_fraction * float(np.median(wsum[good]))
-    # the mode of the wrapper angles: globally, then per tile starting from it
+    # the mode of the wrapper angles, globally, then per tile starting from it, on weighted
+    # histograms of psi (0.05 deg bins of the fibre angle)
+    nb = 3600
+    centres = -math.pi + (np.arange(nb) + 0.5) * (2.0 * math.pi / nb)
+    b_all = np.clip(((psi + math.pi) * (nb / (2.0 * math.pi))).astype(np.int64), 0, nb - 1)
     kappa = 4.0 * mix.kappa_wrap  # a kernel half as wide as the wrapper spread
-    mu_all = mode_seek(psi, ww, mix.mu_wrap, kappa)
+    mu_all = mode_seek(centres, np.bincount(b_all, weights=ww, minlength=nb), mix.mu_wrap, kappa)
     sign = 1.0 if mu_all >= 0 else -1.0
-    order = np.argsort(key, kind="stable")
-    bounds = np.searchsorted(key[order], np.arange(n_tiles + 1))
-    psi_ok, ww_ok = psi[ok][order], ww[ok][order]
+    h_tiles = np.bincount(key * nb + b_all[ok], weights=ww[ok], minlength=n_tiles * nb)
+    h_tiles = h_tiles.reshape(n_tiles, nb)
     readings: list[Reading] = []
     for k in range(n_tiles):
         if wsum[k] <= cut or wsum[k] <= 0:
             continue
-        sl = slice(bounds[k], bounds[k + 1])
-        a_signed = 0.5 * math.degrees(mode_seek(psi_ok[sl], ww_ok[sl], mu_all, kappa))
+        a_signed = 0.5 * math.degrees(mode_seek(centres, h_tiles[k], mu_all, kappa))
         s_c = start + (k // 2 + 0.5) * tile_len
         x_c = (0.5 if k % 2 else -0.5) * st.max_offset
         col, row = yarn.to_pixel(s_c, x_c * r)

@@ -183,44 +183,48 @@ def _edges(
     corners = np.array([[0, 0], [cols - 1, 0], [0, -(rows - 1)], [cols - 1, -(rows - 1)]], float)
     s_corner = (corners - centre) @ a
     s_lo, s_hi = float(s_corner.min()), float(s_corner.max())
-    t_half = 1.5 * radius + 4.0 * deriv_sigma
     strip = max(4.0, 0.15 * radius)
     n_st = int(np.clip((s_hi - s_lo) / (2 * strip), 8, 60))
     stations = np.linspace(s_lo + strip, s_hi - strip, n_st)
-    dt = 0.5
-    t = np.arange(-t_half, t_half + dt, dt)
-    ds = np.linspace(-strip, strip, 15)
+    dt = float(np.clip(radius / 300.0, 0.5, 1.0))
+    pad = 4.0 * deriv_sigma
+    ds = np.linspace(-strip, strip, 11)
     guard = math.ceil(3.0 * deriv_sigma / dt)
-    pts: list[tuple[float, float, float]] = []
-    for s0 in stations:
-        ss = s0 + ds[:, None]
-        x = centre[0] + ss * a[0] + t[None, :] * n[0]
-        y = centre[1] + ss * a[1] + t[None, :] * n[1]
+    pts: list[FloatArray] = []
+    for side in (-1.0, 1.0):
+        # profiles outward across the expected edge, all stations at once: (station, line, t)
+        t = side * np.arange(0.6 * radius - pad, 1.4 * radius + pad + dt, dt)
+        ss = stations[:, None, None] + ds[None, :, None]
+        x = centre[0] + ss * a[0] + t[None, None, :] * n[0]
+        y = centre[1] + ss * a[1] + t[None, None, :] * n[1]
         col, row = x, -y
         inside = (col >= 0) & (col <= cols - 1) & (row >= 0) & (row <= rows - 1)
         vals = ndimage.map_coordinates(img, [row.ravel(), col.ravel()], order=1, mode="nearest")
         vals = vals.reshape(row.shape)
         # the median over the strip ignores a hair that crosses a few of its lines
-        ok_cols = ndimage.binary_erosion(inside.all(axis=0), iterations=guard)
-        prof = np.median(vals, axis=0)
-        d = ndimage.gaussian_filter1d(prof, deriv_sigma / dt, order=1) * sign
-        for side in (-1.0, 1.0):
-            # the intensity falls outward across the edge: d/dt < 0 on the + side
-            score = -side * d
-            win = (np.abs(np.abs(t) - radius) < 0.35 * radius) & (side * t > 0) & ok_cols
-            if win.sum() < 5:
-                continue
-            idx = np.flatnonzero(win)
-            k = int(idx[np.argmax(score[idx])])
-            if score[k] / dt * math.sqrt(2.0 * math.pi) * deriv_sigma < min_step:
-                continue
-            if k <= 0 or k >= t.size - 1 or not ok_cols[k - 1] or not ok_cols[k + 1]:
-                continue
-            y0, y1, y2 = score[k - 1], score[k], score[k + 1]
-            den = y0 - 2 * y1 + y2
-            off = 0.5 * (y0 - y2) / den if den < 0 else 0.0
-            pts.append((float(s0), float(t[k] + off * dt), side))
-    return np.array(pts, dtype=np.float64).reshape(-1, 3), (s_lo, s_hi)
+        prof = np.median(vals, axis=1)
+        ok = ndimage.binary_erosion(
+            inside.all(axis=1), structure=np.ones((1, 2 * guard + 1), dtype=bool)
+        )
+        # grey level falling outward (for a bright yarn) is a positive score
+        score = -ndimage.gaussian_filter1d(prof, deriv_sigma / dt, axis=1, order=1) * sign
+        win = (np.abs(np.abs(t) - radius) < 0.35 * radius)[None, :] & ok
+        masked = np.where(win, score, -np.inf)
+        k = np.argmax(masked, axis=1)
+        st_i = np.arange(n_st)
+        peak = masked[st_i, k]
+        good = np.isfinite(peak) & (peak / dt * math.sqrt(2.0 * math.pi) * deriv_sigma >= min_step)
+        good &= (k > 0) & (k < t.size - 1)
+        kk = np.clip(k, 1, t.size - 2)
+        good &= ok[st_i, kk - 1] & ok[st_i, kk + 1]
+        y0, y1, y2 = score[st_i, kk - 1], score[st_i, kk], score[st_i, kk + 1]
+        den = y0 - 2 * y1 + y2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            off = np.where(den < 0, 0.5 * (y0 - y2) / np.where(den < 0, den, 1.0), 0.0)
+        # t runs outward (t = side * u): the parabola's offset is along u
+        t_edge = t[kk] + side * off * dt
+        pts.append(np.column_stack([stations, t_edge, np.full(n_st, side)])[good])
+    return np.vstack(pts).reshape(-1, 3), (s_lo, s_hi)
 
 
 def find_yarn(
