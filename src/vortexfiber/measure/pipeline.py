@@ -11,8 +11,9 @@ Steps, each in its own module:
 4. core and wrapper fibres are told apart by a von Mises mixture on doubled angles, weighted by
    coherence (:mod:`.mixture`);
 5. readings: the band is cut into tiles (``tile_length`` along the axis, the two halves across
-   it); each tile's reading is the circular mean of its wrapper angles weighted by coherence
-   times the wrapper's posterior probability;
+   it); each tile's reading is the mode of its wrapper angles (mean shift with a von Mises
+   kernel, :func:`.mixture.mode_seek`), weighted by coherence times the wrapper's posterior
+   probability;
 6. the wrapper angle is the weighted mean of the readings with a Student-t interval on Kish's
    effective number of readings; the sign of the wrapper angle gives the handedness (S > 0, Z <
    0 counter-clockwise from the axis, see :mod:`.synthetic`).
@@ -40,6 +41,7 @@ __all__ = [
     "Length",
     "MeasureSettings",
     "Reading",
+    "correct_projection",
     "measure_image",
     "parse_length",
     "parse_yarn_axis",
@@ -331,6 +333,20 @@ class ImageMeasurement:
         }
 
 
+def correct_projection(beta: npt.ArrayLike, x_over_r: npt.ArrayLike) -> FloatArray:
+    """Helix angle alpha (rad) of a fibre seen at angle beta (rad) to the axis at offset x/R.
+
+    ``tan(alpha) = tan(beta) / sqrt(1 - (x/R)^2)``, the inverse of the orthographic projection
+    ``tan(beta) = tan(alpha) sqrt(1 - (x/R)^2)`` of a helix on a cylinder; computed with
+    ``atan2`` so that beta = +-90 deg stays finite. Result in (-pi/2, pi/2], sign kept.
+    """
+    b = np.asarray(beta, dtype=np.float64)
+    c = np.sqrt(1.0 - np.square(np.asarray(x_over_r, dtype=np.float64)))
+    a = np.arctan2(np.sin(b), np.cos(b) * c)
+    a = np.where(a > 0.5 * math.pi, a - math.pi, a)
+    return np.where(a <= -0.5 * math.pi, a + math.pi, a)
+
+
 def _kish_interval(
     x: FloatArray, w: FloatArray, confidence: float
 ) -> tuple[float, float, float, float]:
@@ -410,10 +426,7 @@ def measure_image(
         raise InputError(f"{name}: no yarn found: too few oriented pixels on the yarn")
     z = fld.doubled[use] * np.complex64(np.exp(-2j * math.radians(yarn.axis_angle_deg)))
     beta = 0.5 * np.angle(z)  # (-pi/2, pi/2]
-    cosphi = np.sqrt(1.0 - np.square(rel[use].astype(np.float64)))
-    alpha = np.arctan2(np.sin(beta), np.cos(beta) * cosphi)  # tan(a) = tan(b) / cos(phi)
-    alpha = np.where(alpha > 0.5 * math.pi, alpha - math.pi, alpha)
-    alpha = np.where(alpha <= -0.5 * math.pi, alpha + math.pi, alpha)
+    alpha = correct_projection(beta, rel[use])
     psi = 2.0 * alpha
     w = fld.coherence[use].astype(np.float64)
     mix = fit_axial_mixture(psi, w)
