@@ -411,3 +411,14 @@ def test_render_loop_returns_the_runs_angle(run_folder, tmp_path, capsys) -> Non
     html = rep.read_text(encoding="utf-8")
     assert 'class="side-by-side"' in html and "overlay.png" in html
     assert html.count("data:image/png;base64,") >= 5
+
+
+def test_without_scikit_image_one_line(images, tmp_path, capsys, monkeypatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "skimage", None)  # import skimage now raises ImportError
+    rc = main(["measure", str(images["png8"]), "-o", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1
+    assert len(err) == 1 and "scikit-image" in err[0] and "vortexfiber[measure]" in err[0]
+    assert not (tmp_path / "o").exists()

@@ -19,7 +19,7 @@ def require_skimage() -> ModuleType:
     """Import scikit-image, or raise one line that says how to install it."""
     try:
         import skimage
-    except ImportError:  # pragma: no cover - exercised only without scikit-image
+    except ImportError:
         raise MissingDependencyError(
             "vortexfiber measure needs scikit-image (>= 0.22): pip install 'vortexfiber[measure]'"
         ) from None
