@@ -139,10 +139,10 @@ def _labels(results: Sequence[ImageMeasurement]) -> list[str]:
 
 def _csv_text(results: Sequence[ImageMeasurement], yarn: str, comments: Sequence[str] = ()) -> str:
     buf = io.StringIO()
-    buf.write(f"# {CSV_MARK} (docs/measure.md); overlay: {OVERLAY_NAME}, summary: {SUMMARY_NAME}\n")
+    buf.write(f"# {CSV_MARK} (docs/measure.md); files {OVERLAY_NAME}, {SUMMARY_NAME}.\n")
     buf.write(
         "# angle_deg: acute angle (deg) between the wrapper fibres and the yarn axis in one "
-        "tile, corrected for the cylinder's projection; bobbin: the image; replicate: the tile\n"
+        "tile, corrected for the cylinder's projection; bobbin: the image; replicate: the tile.\n"
     )
     for c in comments:
         buf.write(f"# {c}\n")
@@ -350,5 +350,5 @@ def render_run(
         [res],
         folder,
         extra=extra,
-        comments=[f"rendered from the run {Path(run)} ({angle} angle {a:.2f} deg, {hand})"],
+        comments=[f"Rendered from the run {Path(run)} ({angle} angle {a:.2f} deg, {hand})."],
     )

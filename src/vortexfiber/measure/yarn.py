@@ -6,8 +6,9 @@ Two stages (docs/measure.md, "Finding the yarn"):
    (Otsu 1979), the class with more fine texture (fibres) is the yarn, so a bright yarn on a dark
    ground and a dark yarn on a bright ground both work; morphological opening and closing, the
    largest connected component; its principal axis (second moments) gives a first axis.
-2. **Edges** at full resolution: profiles across that axis, averaged over a strip along it,
-   at stations along the yarn; on each side the edge is the extremum of the profile's
+2. **Edges** at full resolution: profiles across that axis, the median of 11 parallel lines
+   over a strip along it (a hair crossing a few of them does not count), at stations along
+   the yarn; on each side the edge is the extremum of the profile's
    Gaussian derivative next to the mask's boundary (sub-pixel by a parabola), i.e. the largest
    grey-level step, which a threshold would miss inward on a shaded cylinder. A straight line is
    fitted to each edge by least squares with outliers (hairs, gaps) cut at 3 scaled median
