@@ -56,8 +56,9 @@ def test_mode_seek_finds_the_von_mises_mean(mu, kappa, seed) -> None:
     rng = np.random.default_rng(seed)
     x = stats.vonmises.rvs(kappa, loc=mu, size=4000, random_state=rng)
     got = mode_seek(x, np.ones_like(x), mu + 0.2 / math.sqrt(kappa), 4.0 * kappa)
-    # the kernel mode of n samples scatters about mu by about 1.5 / sqrt(n kappa)
-    assert abs(math.remainder(got - mu, 2 * math.pi)) < 8.0 / math.sqrt(4000 * kappa)
+    # the mode with a kernel 4x as concentrated scatters about mu by about 2.2 / sqrt(n kappa)
+    # (the sandwich variance of its estimating equation); the bound is 5.5 of those
+    assert abs(math.remainder(got - mu, 2 * math.pi)) < 12.0 / math.sqrt(4000 * kappa)
 
 
 @settings(max_examples=4, deadline=None)
