@@ -64,7 +64,7 @@ def overlay_figure(
                 idx = np.flatnonzero(keep)
                 keep = np.zeros_like(keep)
                 keep[idx[:: (math.ceil(idx.size / 1500))]] = True
-            spacing = float(np.min(np.diff(np.unique(gd["col"])))) if gd["col"].size > 1 else 8.0
+            spacing = float(gd["step"][0]) if "step" in gd else 8.0
             half = 0.45 * max(spacing, 4.0)
             th = np.radians(gd["angle"][keep])
             dx, dy = half * np.cos(th), -half * np.sin(th)

@@ -265,7 +265,8 @@ class ImageMeasurement:
     settings : MeasureSettings
     grid : dict
         Arrays for the overlay: ``col``, ``row``, ``angle`` (line orientation in the image,
-        deg), ``alpha`` (corrected signed angle, deg), ``wrapper`` (posterior) on a sparse grid.
+        deg), ``alpha`` (corrected signed angle, deg), ``wrapper`` (posterior), ``coherence``
+        on a sparse grid of spacing ``step`` (px).
     """
 
     name: str
@@ -501,6 +502,7 @@ def measure_image(
         "alpha": np.degrees(alpha[gi]),
         "wrapper": resp_w[gi],
         "coherence": w[gi],
+        "step": np.array([float(step)]),
     }
     return ImageMeasurement(
         name=name,
