@@ -159,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
         "run",
         help="solve a scenario and write result.nc, VTK files, a figure and summary.json",
         description="Solve a scenario (default: the default preset) and write its results into "
-        "OUT: result.nc, fiber.pvd with fiber_NNNN.vtp, trajectory.png and summary.json. "
+        "OUT: result.nc, fiber.pvd with fiber_NNNN.vtu, trajectory.png and summary.json. "
         "Nothing is written when the scenario is wrong or the solve fails.",
     )
     r.add_argument(

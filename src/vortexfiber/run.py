@@ -8,9 +8,10 @@
     quaternions, drag and contact forces and gaps at every stored pseudo-time step of the
     continuation, the per-step solver history, the scenario (complete TOML) and the key numbers
     (whirl rate, penetration, wrap metrics) as global attributes.
-``fiber.pvd``, ``fiber_NNNN.vtp``
-    The same steps for ParaView (point data ``contact_force_N``, ``drag_force_N``, ``gap_m``,
-    ``arc_length_m``); only with ``output.vtk = true``.
+``fiber.pvd``, ``fiber_NNNN.vtu``
+    The same steps for ParaView and meshio (point data ``contact_force_N``, ``drag_force_N``,
+    ``gap_m``, ``arc_length_m``), timed by the time, pseudo-time or load factor;
+    only with ``output.vtk = true``.
 ``trajectory.png``
     The final fibre on the spindle (:func:`vortexfiber.plotting.plot_trajectory`); only with
     ``output.figures = true``.
@@ -74,8 +75,9 @@ SUMMARY_NAME = "summary.json"
 VELOCITY_FIGURE_NAME = "velocity.png"
 ANIMATION_NAME = "fiber.gif"
 
-# Step files of the VTK series: fiber_0000.vtp, ... (write_vtk_series names them so).
-_VTP_PATTERN = re.compile(r"^fiber_\d{4,}\.vtp$")
+# Step files of the VTK series: fiber_0000.vtu, ... (write_vtk_series names them so; also the
+# .vtp of earlier versions, so that a rerun removes them).
+_VTP_PATTERN = re.compile(r"^fiber_\d{4,}\.vt[up]$")
 
 _RPM_PER_RAD_S = 30.0 / math.pi
 
@@ -414,7 +416,7 @@ def _file_groups(scenario: Scenario, effort: dict[str, Any], report: bool) -> li
     groups = [RESULT_NAME]
     if scenario.output.vtk:
         n = effort["stored_steps"] if scenario.output.every_increment else 1
-        groups.append(f"{PVD_NAME} (+{n} .vtp)")
+        groups.append(f"{PVD_NAME} (+{n} .vtu)")
     if scenario.output.figures:
         groups.append(FIGURE_NAME)
         if _is_dynamic(scenario):
@@ -548,6 +550,16 @@ def _write_result(path: Path, scenario: Scenario, res: ScenarioRun, keep: np.nda
         _add_velocities(ds, sol, keep)  # type: ignore[arg-type]
     elif pseudo:
         ds["step"].attrs["long_name"] = "stored pseudo-time step of the continuation"
+        if (tau := _pseudo_time(res)) is not None:
+            ds.coords["pseudo_time"] = (
+                "step",
+                tau[keep],
+                {
+                    "units": "m2 N-1",
+                    "long_name": "pseudo-time of the continuation (sum of the steps 1/c)",
+                    "comment": "the timestep values of fiber.pvd",
+                },
+            )
     ds["gap"].attrs["long_name"] = (
         "gap between the fibre surface and the spindle surface (< 0: penetration)"
     )
@@ -618,6 +630,12 @@ def _write_motion_figures(folder: Path, scenario: Scenario, res: ScenarioRun) ->
     return [VELOCITY_FIGURE_NAME, ANIMATION_NAME]
 
 
+def _pseudo_time(res: ScenarioRun) -> np.ndarray | None:
+    """Pseudo-time of each stored state of a pseudo-transient (or whirl) solve, else None."""
+    tau = getattr(res.solution, "diagnostics", {}).get("pseudo_time")
+    return None if tau is None or len(tau) != len(res.solution.positions) else np.asarray(tau)
+
+
 def _write_vtk(pvd: Path, res: ScenarioRun, keep: np.ndarray) -> list[Path]:
     from vortexfiber.results import write_vtk_series
 
@@ -636,8 +654,9 @@ def _write_vtk(pvd: Path, res: ScenarioRun, keep: np.ndarray) -> list[Path]:
     if isinstance(sol, DynamicSolution):
         point_data["velocity_m_s"] = sol.velocities[keep]
         times = sol.times[keep]
-    else:
-        times = np.arange(s, dtype=np.float64)
+    else:  # the pseudo-time of the continuation, or the load factor of load stepping
+        tau = _pseudo_time(res)
+        times = (sol.load_factors if tau is None else tau)[keep]  # type: ignore[union-attr]
     written = write_vtk_series(pvd, pos, point_data, times)
     return written[:-1]
 

@@ -468,6 +468,10 @@ def solve_scenario(
         sol2.positions = np.concatenate([sol.positions, sol2.positions[1:]])
         sol2.quaternions = np.concatenate([sol.quaternions, sol2.quaternions[1:]])
         sol2.load_factors = np.concatenate([sol.load_factors, sol2.load_factors[1:]])
+        if "pseudo_time" in sol.diagnostics and "pseudo_time" in sol2.diagnostics:
+            tau0 = sol.diagnostics["pseudo_time"]
+            tau = np.concatenate([tau0, tau0[-1] + sol2.diagnostics["pseudo_time"][1:]])
+            sol2.diagnostics["pseudo_time"] = tau
         sol = sol2
         rounds += 1
     if rounds > 1:
@@ -476,7 +480,8 @@ def solve_scenario(
             f"penetration bound, {len(sol.history)} pseudo-time steps in all"
         )
     sol.wall_time = time.perf_counter() - t0  # the whole solve, all penalty rounds
-    steps = _output_steps(len(sol.positions), 200)
+    n_states = len(sol.positions)
+    steps = _output_steps(n_states, 200)
     rod = p.model.rod
     drag_f, contact_f, gaps, casing_gaps = [], [], [], []
     for k in steps:
@@ -489,6 +494,10 @@ def solve_scenario(
     sol.positions = sol.positions[steps]
     sol.quaternions = sol.quaternions[steps]
     sol.load_factors = sol.load_factors[steps]
+    if len(sol.diagnostics.get("pseudo_time", ())) == n_states:
+        sol.diagnostics["pseudo_time"] = sol.diagnostics["pseudo_time"][steps]
+    else:  # not a pseudo-time solve (load stepping), or a solver that stores no such record
+        sol.diagnostics.pop("pseudo_time", None)
     final_gap = gaps[-1]
     max_pen = float(max(0.0, -np.min(final_gap)))
     wrap = wrap_metrics(

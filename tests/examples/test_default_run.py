@@ -113,12 +113,13 @@ def test_vtk_series_parses(default_run, summary) -> None:
     n_nodes = load_preset().mesh.elements + 1
     for ds in (sets[0], sets[-1]):
         vtp = ET.parse(out / ds.attrib["file"]).getroot()
-        piece = vtp.find("./PolyData/Piece")
+        piece = vtp.find("./UnstructuredGrid/Piece")
         assert piece is not None
         assert int(piece.attrib["NumberOfPoints"]) == n_nodes
-        names = {a.attrib["Name"] for a in vtp.findall("./PolyData/Piece/PointData/DataArray")}
+        arrays = vtp.findall("./UnstructuredGrid/Piece/PointData/DataArray")
+        names = {a.attrib["Name"] for a in arrays}
         assert names == {"contact_force_N", "drag_force_N", "gap_m", "casing_gap_m", "arc_length_m"}
-    assert len(list(out.glob("fiber_*.vtp"))) == len(sets)
+    assert len(list(out.glob("fiber_*.vtu"))) == len(sets)
 
 
 def test_trajectory_png(default_run) -> None:

@@ -182,6 +182,44 @@ def test_unidentifiable_parameters_get_infinite_errors() -> None:
     assert math.isnan(fit.r_squared)
 
 
+def test_straight_line_data_are_not_identifiable() -> None:
+    # The degenerate case of the report's cone 2: v linear in H. y0 + A exp(-H/t) reaches a
+    # line only as t -> inf with A ~ -y0 ~ t -> inf (here 1e8 m/s, errors infinite).
+    h = np.linspace(5.3, 11.0, 40)
+    exact = fit_curve(h, 150.0 - 3.0 * h, "exp_decay")
+    assert abs(exact.value("A")) > 1e6 and not exact.identifiable
+    assert exact.problem_message.startswith("fit not identifiable: infinite standard error")
+    # with noise the errors are finite but larger than the values, which lie far outside
+    noisy = 150.0 - 3.0 * h + np.random.default_rng(1).normal(0.0, 0.01, h.size)
+    fit = fit_curve(h, noisy, "exp_decay")
+    assert np.all(np.isfinite(fit.stderr)) and fit.value("t") > 100.0 * np.ptp(h)
+    assert not fit.identifiable
+    assert any(p.startswith("t = ") and "not determined" in p for p in fit.problems)
+    assert fit.as_dict()["identifiable"] is False
+    # too few points: 5 for the 4 of a sigmoid
+    few = fit_curve(h[:5], np.tanh(h[:5] - 5.5), "sigmoid")
+    assert "only 5 points for 4 parameters" in few.problem_message
+    # the section fits report it and tabulate no coefficients
+    hm = 1e-3 * np.linspace(0.1, 11.1, 120)
+    v = paper_velocity(1e3 * hm, "tangential")
+    v[1e3 * hm >= 5.25] = 150.0 - 3.0 * 1e3 * hm[1e3 * hm >= 5.25]
+    sec = fit_velocity_sections(hm, np.zeros(hm.size), v, paper_velocity(1e3 * hm, "axial"))
+    cone2 = sec.get("tangential", 1)
+    assert cone2.fit is None and cone2.message.startswith("fit not identifiable: ")
+    assert sec.get("tangential", 0).fit is not None  # cone 1 is the paper's own law
+
+
+@pytest.mark.parametrize("key", FITTED, ids=[f"{c}-{k}" for c, k in FITTED])
+def test_good_fits_are_identifiable(key: tuple[str, int]) -> None:
+    lo, hi = SECTION_H_MM[key[1]]
+    rng = np.random.default_rng(11)
+    h = np.sort(rng.uniform(lo, hi, 150))
+    law = PAPER_FITS[key]
+    fit = fit_curve(h, law(h) + rng.normal(0.0, 2.0, h.size), str(law.model))
+    assert fit.identifiable, fit.problems
+    assert fit.problems == () and fit.problem_message == ""
+
+
 @pytest.mark.parametrize(
     ("h", "v", "model", "match"),
     [

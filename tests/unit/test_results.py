@@ -18,6 +18,7 @@ from vortexfiber.errors import InputError
 from vortexfiber.plotting import outer_envelope, plot_trajectory
 from vortexfiber.plotting.trajectory import _hidden
 from vortexfiber.results import (
+    TIME_UNITS,
     build_dataset,
     cylindrical,
     read_result,
@@ -77,8 +78,9 @@ def ds(inputs: dict) -> xr.Dataset:
 
 def test_dataset_layout(ds: xr.Dataset) -> None:
     assert dict(ds.sizes) == {"step": S, "node": N, "xyz": 3, "quat": 4, "increment": 4}
-    assert list(ds["xyz"].values) == ["x", "y", "z"]
-    assert list(ds["quat"].values) == ["w", "x", "y", "z"]
+    assert list(ds["component"].values) == ["x", "y", "z"]
+    assert ds["component"].dims == ("xyz",) and "xyz" not in ds.indexes  # a CF label
+    assert list(ds["quaternion_component"].values) == ["w", "x", "y", "z"]
     np.testing.assert_array_equal(ds["load_factor"].values, [0.25, 0.5, 1.0])
     assert ds["load_factor"].dims == ("step",)
     assert ds["arc_length"].dims == ("node",)
@@ -127,13 +129,27 @@ def test_dataset_global_attrs(ds: xr.Dataset) -> None:
     assert json.loads(a["fibre"]) == {"length_mm": 30.0}  # dicts are JSON text
     assert a["n_nodes"] == N and a["seed"] == 7
     assert a["dynamic"] == "false"  # bools as JSON text (netCDF has no boolean attribute)
+    # CF 2.6.2 history: when, which software, which command (here the test runner's)
+    assert a["history"].startswith(f"{a['created']} vortexfiber {vortexfiber.__version__}: ")
+    assert "python" in a["history"]
+
+
+def test_history_names_the_command(inputs: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("sys.argv", ["/usr/bin/vortexfiber", "run", "-o", "my out"])
+    assert build_dataset(**inputs).attrs["history"].endswith(": vortexfiber run -o 'my out'")
+    explicit = build_dataset(**inputs, command="sweep s.toml").attrs["history"]
+    with pytest.raises(InputError, match="'history'"):  # set by command=, not attrs
+        build_dataset(**{**inputs, "attrs": {"history": "x"}})
+    assert explicit.endswith(f"vortexfiber {vortexfiber.__version__}: sweep s.toml")
 
 
 def test_dataset_time_axis(inputs: dict) -> None:
     inputs = dict(inputs, load_factors=None, times=[0.0, 1e-4, 2e-4], history=None)
     ds = build_dataset(**inputs)
     assert dict(ds.sizes) == {"time": S, "node": N, "xyz": 3, "quat": 4}
-    assert ds["time"].attrs["units"] == "s"
+    # CF 4.4: a time coordinate has a reference time; t = 0 is the start of the run
+    assert ds["time"].attrs["units"] == "s since 1970-01-01 00:00:00" == TIME_UNITS
+    assert ds["time"].attrs["standard_name"] == "time"
     assert ds["position"].dims == ("time", "node", "xyz")
     assert "load_factor" not in ds.coords and "increment" not in ds.dims
 
@@ -334,7 +350,7 @@ def vtk_inputs(rng: np.random.Generator) -> tuple[np.ndarray, dict, np.ndarray]:
 def test_vtk_series_files(rng: np.random.Generator, tmp_path: Path) -> None:
     pos, data, times = vtk_inputs(rng)
     paths = write_vtk_series(tmp_path / "run.pvd", pos, data, times)
-    assert [p.name for p in paths] == [f"run_000{i}.vtp" for i in range(4)] + ["run.pvd"]
+    assert [p.name for p in paths] == [f"run_000{i}.vtu" for i in range(4)] + ["run.pvd"]
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in paths)
 
     pvd = ET.parse(paths[-1]).getroot()
@@ -345,10 +361,10 @@ def test_vtk_series_files(rng: np.random.Generator, tmp_path: Path) -> None:
 
     for k, path in enumerate(paths[:-1]):
         root = ET.parse(path).getroot()
-        assert root.get("type") == "PolyData" and root.get("header_type") == "UInt64"
-        piece = root.find("./PolyData/Piece")
+        assert root.get("type") == "UnstructuredGrid" and root.get("header_type") == "UInt64"
+        piece = root.find("./UnstructuredGrid/Piece")
         assert piece is not None
-        assert piece.get("NumberOfPoints") == "7" and piece.get("NumberOfLines") == "1"
+        assert piece.get("NumberOfPoints") == "7" and piece.get("NumberOfCells") == "6"
         pts = piece.find("./Points/DataArray")
         assert pts is not None and pts.get("NumberOfComponents") == "3"
         np.testing.assert_array_equal(decode(pts, "<f8").reshape(-1, 3), pos[k])
@@ -362,35 +378,54 @@ def test_vtk_series_files(rng: np.random.Generator, tmp_path: Path) -> None:
         np.testing.assert_array_equal(decode(arrays["in_contact"], "u1"), data["in_contact"][k])
         assert arrays["node_id"].get("type") == "Int64"
         np.testing.assert_array_equal(decode(arrays["node_id"], "<i8"), np.arange(7))
-        lines = {d.get("Name"): d for d in piece.findall("./Lines/DataArray")}
-        np.testing.assert_array_equal(decode(lines["connectivity"], "<i8"), np.arange(7))
-        np.testing.assert_array_equal(decode(lines["offsets"], "<i8"), [7])
-        tv = root.find("./PolyData/FieldData/DataArray[@Name='TimeValue']")
+        cells = {d.get("Name"): d for d in piece.findall("./Cells/DataArray")}
+        # six segments (i, i + 1), VTK_LINE = 3
+        np.testing.assert_array_equal(
+            decode(cells["connectivity"], "<i8"), np.repeat(np.arange(7), 2)[1:-1]
+        )
+        np.testing.assert_array_equal(decode(cells["offsets"], "<i8"), [2, 4, 6, 8, 10, 12])
+        assert cells["types"].get("type") == "UInt8"
+        np.testing.assert_array_equal(decode(cells["types"], "u1"), [3] * 6)
+        tv = root.find("./UnstructuredGrid/FieldData/DataArray[@Name='TimeValue']")
         assert tv is not None
         assert decode(tv, "<f8")[0] == times[k]
 
 
+def test_vtk_series_reads_back_with_meshio(rng: np.random.Generator, tmp_path: Path) -> None:
+    meshio = pytest.importorskip("meshio")
+    pos, data, times = vtk_inputs(rng)
+    paths = write_vtk_series(tmp_path / "run.pvd", pos, data, times)
+    for k, path in enumerate(paths[:-1]):
+        back = meshio.read(path)
+        np.testing.assert_array_equal(back.points, pos[k])
+        assert [c.type for c in back.cells] == ["line"]
+        np.testing.assert_array_equal(back.cells[0].data, np.column_stack([range(6), range(1, 7)]))
+        np.testing.assert_array_equal(back.point_data["gap_m"], data["gap_m"][k])  # NaN too
+        np.testing.assert_array_equal(
+            back.point_data["contact_force_N"], data["contact_force_N"][k]
+        )
+        np.testing.assert_array_equal(back.point_data["node_id"], np.arange(7))
+        assert back.field_data["TimeValue"][0] == times[k]
+
+
 def test_vtk_points_encoding_matches_meshio(rng: np.random.Generator, tmp_path: Path) -> None:
     meshio = pytest.importorskip("meshio")
-    # meshio reads no PolyData (.vtp); it writes the same inline binary encoding for .vtu,
-    # so the Points arrays of the two writers must be the same text.
+    # meshio's .vtu writer, uncompressed with UInt64 headers, must give the same Points text
     pos, _, _ = vtk_inputs(rng)
     paths = write_vtk_series(tmp_path / "run.pvd", pos[:1], None, [0.0])
-    ours = ET.parse(paths[0]).getroot().find("./PolyData/Piece/Points/DataArray")
+    ours = ET.parse(paths[0]).getroot().find("./UnstructuredGrid/Piece/Points/DataArray")
     mesh = meshio.Mesh(pos[0], [("line", np.column_stack([np.arange(6), np.arange(1, 7)]))])
     meshio.write(tmp_path / "ref.vtu", mesh, binary=True, compression=None, header_type="UInt64")
     theirs = ET.parse(tmp_path / "ref.vtu").getroot().find(".//Points/DataArray")
     assert ours is not None and theirs is not None
     assert (ours.text or "").strip() == (theirs.text or "").strip()
-    back = meshio.read(tmp_path / "ref.vtu")
-    np.testing.assert_array_equal(back.points, pos[0])
 
 
 def test_vtk_failure_leaves_nothing(
     rng: np.random.Generator, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     pos, data, times = vtk_inputs(rng)
-    real = vtk_mod._vtp_text
+    real = vtk_mod._vtu_text
     calls = {"n": 0}
 
     def fail_on_third(*args, **kwargs):
@@ -399,7 +434,7 @@ def test_vtk_failure_leaves_nothing(
             raise RuntimeError("boom")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(vtk_mod, "_vtp_text", fail_on_third)
+    monkeypatch.setattr(vtk_mod, "_vtu_text", fail_on_third)
     with pytest.raises(RuntimeError, match="boom"):
         write_vtk_series(tmp_path / "run.pvd", pos, data, times)
     assert list(tmp_path.iterdir()) == []
@@ -408,7 +443,7 @@ def test_vtk_failure_leaves_nothing(
 @pytest.mark.parametrize(
     ("kwargs", "fragment"),
     [
-        ({"path_pvd": "run.vtp"}, r"\.pvd"),
+        ({"path_pvd": "run.vtu"}, r"\.pvd"),
         ({"positions": np.zeros((4, 7, 2))}, "positions"),
         ({"times": [0.0, 1.0]}, "times"),
         ({"times": [0.0, 1.0, np.nan, 2.0]}, "finite"),

@@ -295,7 +295,7 @@ def test_rerun_replaces_own_files_only(tmp_path, quick_run, fake_solve, capsys) 
     out = tmp_path / "out"
     vf_run.run(scenario, out, progress=False, echo=None)
     (out / "notes.txt").write_text("unrelated", encoding="utf-8")
-    n_first = len(list(out.glob("fiber_*.vtp")))
+    n_first = len(list(out.glob("fiber_*.vtu")))
     assert n_first == res.solution.positions.shape[0] > 1
     # final state only and no figure: the earlier step files and figure must go
     rc = main(
@@ -305,12 +305,12 @@ def test_rerun_replaces_own_files_only(tmp_path, quick_run, fake_solve, capsys) 
     assert rc == 0
     assert capsys.readouterr().out.strip() == f"converged: 5 files in {out}"
     assert sorted(_left_behind(out)) == [
-        "fiber.pvd", "fiber_0000.vtp", "notes.txt", "report.html", "result.nc", "summary.json",
+        "fiber.pvd", "fiber_0000.vtu", "notes.txt", "report.html", "result.nc", "summary.json",
     ]  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
     assert summary["files"] == [
         "result.nc",
-        "fiber_0000.vtp",
+        "fiber_0000.vtu",
         "fiber.pvd",
         "report.html",
         "summary.json",

@@ -13,6 +13,20 @@ linear ones solved exactly by least squares (variable projection), so no user gu
 Standard errors are ``sqrt(diag(pcov))`` with the covariance scaled by the residual variance
 ``SSR / (n - p)`` (``absolute_sigma=False``); ``R^2 = 1 - SSR / SST`` (NaN when the data have no
 spread), ``RMSE = sqrt(SSR / n)``, residuals ``v - model``.
+
+A fit can converge and still say nothing about its parameters: data that are a straight line in
+H are reached by these forms only in a limit (an exponential decay length or a sigmoid width
+far beyond the data, with amplitudes of 1e8 m/s that cancel). :attr:`CurveFit.problems` lists
+why a fit is not identifiable, and :attr:`CurveFit.identifiable` is False then; the tests are a
+judgement, each against the parameter's natural scale (m/s: the largest |v| or the spread of v;
+mm: the largest |H| or the span of H; 1/mm: one over the span; the offset ``d``: ``c`` times the
+mm scale):
+
+- fewer than p + 2 points (one residual degree of freedom gives no usable error estimate);
+- a singular covariance or an infinite standard error (rank-deficient Jacobian);
+- a parameter at its bound (``c``, ``t`` or ``w`` within 1e-6 of its scale from 0);
+- a standard error larger than its parameter, where the parameter lies more than 10 of its
+  scales from 0 (a value far outside the data, not determined by them).
 """
 
 from __future__ import annotations
@@ -322,6 +336,9 @@ class CurveFit:
         Root-mean-square residual, m/s.
     notes : tuple of str
         Warnings of the optimiser (e.g. a covariance that could not be estimated).
+    problems : tuple of str
+        Why the parameters are not identifiable from the data (module docstring); empty for a
+        fit whose coefficients mean something.
     """
 
     model: str
@@ -334,6 +351,17 @@ class CurveFit:
     r_squared: float
     rmse: float
     notes: tuple[str, ...] = field(default=())
+    problems: tuple[str, ...] = field(default=())
+
+    @property
+    def identifiable(self) -> bool:
+        """Whether the data determine the parameters (no :attr:`problems`)."""
+        return not self.problems
+
+    @property
+    def problem_message(self) -> str:
+        """``"fit not identifiable: <problems>"``, or "" for an identifiable fit."""
+        return "fit not identifiable: " + "; ".join(self.problems) if self.problems else ""
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -390,6 +418,8 @@ class CurveFit:
             "rmse_m_s": num(self.rmse),
             "n_points": self.n_points,
             "notes": list(self.notes),
+            "identifiable": self.identifiable,
+            "problems": list(self.problems),
         }
 
 
@@ -424,6 +454,53 @@ def _shape_hint(h: FloatArray, y: FloatArray) -> str:
     return "the data may not have this shape"
 
 
+def _scales(m: FitModel, h: FloatArray, y: FloatArray, popt: FloatArray) -> FloatArray:
+    """The natural scale of each parameter (module docstring), for the identifiability tests."""
+    v_scale = max(float(np.max(np.abs(y))), float(np.ptp(y)), 1e-12)
+    mm = max(float(np.max(np.abs(h))), float(np.ptp(h)))
+    per_mm = 1.0 / _span(h)
+    steep = [abs(float(x)) for x, u in zip(popt, m.units, strict=True) if u == "1/mm"]
+    by_unit = {
+        "m/s": v_scale,
+        "mm": mm,
+        "1/mm": per_mm,
+        "1": max(1.0, (steep[0] if steep else 0.0) * mm),
+        "m/s mm": v_scale * mm,
+    }
+    return np.array([by_unit.get(u, 1.0) for u in m.units])
+
+
+def _identifiability(
+    m: FitModel, h: FloatArray, y: FloatArray, popt: FloatArray, stderr: FloatArray
+) -> list[str]:
+    """Why the data do not determine the parameters of a converged fit; [] when they do."""
+    p = len(m.params)
+    problems: list[str] = []
+    if h.size < p + 2:
+        problems.append(
+            f"only {h.size} points for {p} parameters (at least {p + 2} are needed for "
+            "standard errors)"
+        )
+    inf = [n for n, e in zip(m.params, stderr, strict=True) if not math.isfinite(float(e))]
+    if inf:
+        problems.append(
+            f"infinite standard error of {', '.join(inf)} (singular covariance: the data do not "
+            "determine them)"
+        )
+    scale = _scales(m, h, y, popt)
+    for i, name in enumerate(m.params):
+        value, err, unit = float(popt[i]), float(stderr[i]), m.units[i]
+        for bound in (m.lower[i], m.upper[i]):
+            if math.isfinite(bound) and abs(value - bound) <= 1e-6 * scale[i]:
+                problems.append(f"{name} = {value:.3g} {unit} is at its bound {bound:g}")
+        if math.isfinite(err) and abs(value) > 10.0 * scale[i] and err > abs(value):
+            problems.append(
+                f"{name} = {value:.3g} +- {err:.3g} {unit}: far outside the data and not "
+                "determined by them"
+            )
+    return problems
+
+
 def fit_curve(
     H_mm: npt.ArrayLike,
     v: npt.ArrayLike,
@@ -451,6 +528,8 @@ def fit_curve(
     Returns
     -------
     CurveFit
+        Also when the data do not determine the parameters: then ``identifiable`` is False and
+        ``problems`` says why (module docstring).
 
     Raises
     ------
@@ -549,6 +628,7 @@ def fit_curve(
         r_squared=r2,
         rmse=math.sqrt(ssr / h.size),
         notes=tuple(notes),
+        problems=tuple(_identifiability(m, h, y, popt, stderr)),
     )
 
 

@@ -375,8 +375,10 @@ def fit_velocity_sections(
     -------
     VelocityFits
         The fitted coefficients are in mm and m/s (the paper's units). A section with too few
-        points, data without spread or a fit that did not converge gets ``fit = None`` and
-        the reason in ``message``; nothing is raised for those.
+        points, data without spread, a fit that did not converge or a fit whose parameters the
+        data do not determine (``"fit not identifiable: ..."``,
+        :attr:`~vortexfiber.analysis.curvefit.CurveFit.problems`) gets ``fit = None`` and the
+        reason in ``message``; nothing is raised for those.
 
     Raises
     ------
@@ -438,6 +440,9 @@ def fit_velocity_sections(
                 try:
                     fit = fit_curve(hk, vk, mname)
                     msg = "; ".join(fit.notes)
+                    if not fit.identifiable:
+                        # coefficients the data do not determine are not tabulated or drawn
+                        msg, fit = fit.problem_message, None
                 except (InputError, SolverError) as exc:
                     msg = str(exc)
             out.append(

@@ -11,8 +11,11 @@ Plain functions of arrays, independent of the solver:
 from .dataset import (
     HISTORY_VARIABLE_PREFIX,
     RESERVED_ATTRS,
+    TIME_UNITS,
     build_dataset,
     cylindrical,
+    history_line,
+    invocation,
     tangents_from_quaternions,
 )
 from .netcdf import atomic_output, read_result, write_netcdf
@@ -21,10 +24,13 @@ from .vtk import encode_binary, write_vtk_series
 __all__ = [
     "HISTORY_VARIABLE_PREFIX",
     "RESERVED_ATTRS",
+    "TIME_UNITS",
     "atomic_output",
     "build_dataset",
     "cylindrical",
     "encode_binary",
+    "history_line",
+    "invocation",
     "read_result",
     "tangents_from_quaternions",
     "write_netcdf",

@@ -16,14 +16,35 @@ vortexfiber installed:
 ``H``
     The seed paper's height above the spindle tip, ``H = z`` (the tip is at z = 0).
 
-The layout is CF-1.10 where that costs nothing (``units``, ``long_name``, ``Conventions``).
+The layout follows the CF conventions, version 1.10 (https://cfconventions.org), and passes the
+IOOS compliance checker's ``cf:1.10`` suite without errors (tests/unit/test_cf_compliance.py):
+
+- every variable has ``units`` (UDUNITS syntax) and ``long_name``;
+- ``time`` (dynamic results) is a CF time coordinate: CF section 4.4 requires a reference time,
+  so its units are ``s since 1970-01-01 00:00:00`` with t = 0 the start of the run
+  (:data:`TIME_UNITS`). The reference date is nominal: a simulated fibre has no calendar date.
+  :func:`vortexfiber.results.read_result` keeps the values as seconds; a plain
+  ``xarray.open_dataset`` decodes them to datetimes of 1970-01-01 unless it is given
+  ``decode_times=False``;
+- ``standard_name`` is set where the CF standard-name table has a name for the quantity: only
+  ``time``. The table (version 93) has no name for a position, velocity or force in a local
+  Cartesian frame of a machine (its coordinates are geographic, projection or platform ones),
+  so those carry a ``long_name`` only;
+- the component dimensions ``xyz`` and ``quat`` are labelled by the string auxiliary coordinates
+  ``component`` and ``quaternion_component`` (CF section 6.1), not by coordinate variables,
+  which CF requires to be numeric;
+- the global attribute ``history`` records when and by which command the file was made
+  (CF section 2.6.2).
 """
 
 from __future__ import annotations
 
 import json
+import shlex
+import sys
 from collections.abc import Mapping
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,8 +56,11 @@ from vortexfiber.errors import InputError
 __all__ = [
     "HISTORY_VARIABLE_PREFIX",
     "RESERVED_ATTRS",
+    "TIME_UNITS",
     "build_dataset",
     "cylindrical",
+    "history_line",
+    "invocation",
     "tangents_from_quaternions",
 ]
 
@@ -54,7 +78,12 @@ RESERVED_ATTRS: tuple[str, ...] = (
     "status",
     "message",
     "scenario",
+    "history",
 )
+
+#: Units of the ``time`` coordinate: CF time units need a reference ("since"); t = 0 is the
+#: start of the run and the date is nominal (module docstring).
+TIME_UNITS = "s since 1970-01-01 00:00:00"
 
 # (units, long_name) of the history entries the static solver records; anything else gets
 # units "1" and its key as long name (override with ``history_attrs``).
@@ -167,6 +196,27 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
 
 
+def invocation() -> str:
+    """The command that runs now, for a ``history`` attribute.
+
+    ``vortexfiber run -o out ...`` when the program is the ``vortexfiber`` command (or
+    ``python -m vortexfiber.cli``), else ``python <script> <args>`` (a notebook or a test
+    runner shows as its own program).
+    """
+    argv = list(sys.argv) or [""]
+    prog = Path(argv[0]).name
+    if prog == "vortexfiber" or argv[0].endswith(("vortexfiber/cli.py", "vortexfiber/__main__.py")):
+        return shlex.join(["vortexfiber", *argv[1:]])
+    return shlex.join(["python", *(a for a in argv if a)]) if argv[0] else "python (interactive)"
+
+
+def history_line(created: str, command: str | None = None) -> str:
+    """One CF ``history`` line: ``"<created> vortexfiber <version>: <command>"``."""
+    from vortexfiber import __version__  # lazy: the package imports its submodules first
+
+    return f"{created} vortexfiber {__version__}: {command or invocation()}"
+
+
 def _var(
     dims: tuple[str, ...], data: npt.ArrayLike, units: str, long_name: str, **extra: str
 ) -> xr.Variable:
@@ -189,6 +239,7 @@ def build_dataset(
     history: Mapping[str, npt.ArrayLike] | None = None,
     history_attrs: Mapping[str, Mapping[str, str]] | None = None,
     attrs: Mapping[str, Any] | None = None,
+    command: str | None = None,
 ) -> xr.Dataset:
     """Collect a solution into a self-describing dataset.
 
@@ -222,6 +273,10 @@ def build_dataset(
         Extra global attributes. Strings and numbers are stored as they are; bools, None,
         dicts and lists as JSON text. ``title`` may be replaced; the keys in
         ``RESERVED_ATTRS`` may not.
+    command : str, optional
+        What made the data, for the CF ``history`` attribute
+        (``"<created> <software>: <command>"``); default :func:`invocation`, the command line
+        of the ``vortexfiber`` program or the Python script.
 
     Returns
     -------
@@ -261,7 +316,16 @@ def build_dataset(
         step_dim = "time"
         step_values = _array("times", times, (s,))
         step_coords = {
-            "time": _var(("time",), step_values, "s", "time", standard_name="time", axis="T")
+            "time": _var(
+                ("time",),
+                step_values,
+                TIME_UNITS,
+                "time since the start of the run",
+                standard_name="time",
+                axis="T",
+                calendar="standard",
+                comment="t = 0 is the start of the run; the reference date is nominal",
+            )
         }
 
     tangent = tangents_from_quaternions(quat)
@@ -338,8 +402,12 @@ def build_dataset(
         **step_coords,
         "node": _var(("node",), np.arange(n, dtype=np.int64), "1", "node index"),
         "arc_length": _var(("node",), arc, "m", "reference arc length along the fibre"),
-        "xyz": xr.Variable(("xyz",), np.array(["x", "y", "z"]), {"long_name": "component"}),
-        "quat": xr.Variable(
+        # String labels of the component dimensions (CF 6.1 labels): auxiliary coordinates,
+        # not coordinate variables, which CF requires to be numeric and monotonic.
+        "component": xr.Variable(
+            ("xyz",), np.array(["x", "y", "z"]), {"long_name": "Cartesian component"}
+        ),
+        "quaternion_component": xr.Variable(
             ("quat",), np.array(["w", "x", "y", "z"]), {"long_name": "quaternion component"}
         ),
     }
@@ -362,6 +430,7 @@ def build_dataset(
         "message": message,
         "scenario": scenario_toml,
     }
+    global_attrs["history"] = history_line(str(global_attrs["created"]), command)
     for key, value in (attrs or {}).items():
         if not isinstance(key, str) or not key:
             raise InputError(f"attrs keys must be non-empty strings; got {key!r}")

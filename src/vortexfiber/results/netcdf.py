@@ -79,11 +79,18 @@ def _fsync(path: Path) -> None:
 
 
 def _encoding(ds: xr.Dataset) -> dict[str, dict[str, object]]:
-    """zlib-compress the numeric arrays (positions etc. compress well; strings are left alone)."""
+    """zlib-compress the numeric arrays (positions etc. compress well; strings are left alone);
+    no ``_FillValue`` on coordinates (CF section 2.5.1 forbids it on coordinate variables, and
+    xarray would add NaN to every float one)."""
     enc: dict[str, dict[str, object]] = {}
     for name, var in ds.variables.items():
+        e: dict[str, object] = {}
         if var.dtype.kind in "biuf" and var.ndim >= 1 and var.size > 0:
-            enc[str(name)] = {"zlib": True, "complevel": 4}
+            e.update(zlib=True, complevel=4)
+        if name in ds.coords:
+            e["_FillValue"] = None
+        if e:
+            enc[str(name)] = e
     return enc
 
 
@@ -128,7 +135,9 @@ def read_result(path: str | os.PathLike[str]) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        Loaded dataset, independent of the file (which may be moved or overwritten).
+        Loaded dataset, independent of the file (which may be moved or overwritten). The
+        ``time`` of a dynamic result stays in seconds from the start of the run (its CF units
+        ``s since 1970-01-01 00:00:00`` are not decoded to dates).
 
     Raises
     ------
@@ -139,12 +148,12 @@ def read_result(path: str | os.PathLike[str]) -> xr.Dataset:
     if not p.is_file():
         raise InputError(f"result file {p} does not exist")
     try:
-        with xr.open_dataset(p, engine="netcdf4") as ds:
+        with xr.open_dataset(p, engine="netcdf4", decode_times=False) as ds:
             loaded = ds.load()
     except (OSError, ValueError) as exc:
         raise InputError(f"cannot read result file {p}: {exc}") from exc
     # String coordinates come back as object arrays; make them plain unicode like the input.
-    for name in ("xyz", "quat"):
+    for name in ("component", "quaternion_component"):
         if name in loaded.coords and loaded[name].dtype == object:
             c = loaded[name]
             loaded = loaded.assign_coords({name: (c.dims, c.values.astype(str), c.attrs)})

@@ -1,17 +1,24 @@
-"""VTK XML output for ParaView: one PolyData ``.vtp`` per step and a ``.pvd`` collection.
+"""VTK XML output: one UnstructuredGrid ``.vtu`` per step and a ``.pvd`` collection.
 
-Written by hand (no VTK library): each ``.vtp`` holds the fibre as one polyline through its
-nodes, the node arrays as point data and the step's time as the field ``TimeValue``. Arrays are
-inline ``binary``: base64 of one little-endian UInt64 byte count followed by the raw
-little-endian values, encoded as one stream, which is what vtkXMLWriter writes without a
-compressor (``header_type="UInt64"``). Binary keeps float64 exact and NaN readable, which VTK's
-ASCII parser is not.
+Written by hand (no VTK library): each ``.vtu`` holds the fibre as a chain of two-node line
+cells (``VTK_LINE``, cell type 3) through its nodes, the node arrays as point data and the
+step's time as the field ``TimeValue``. UnstructuredGrid (not PolyData ``.vtp``) and line cells
+(not one ``VTK_POLY_LINE``) because that is what both ParaView/VTK and meshio read: meshio 5.3
+has no PolyData reader and no poly-line cell. Arrays are inline ``binary``: base64 of one
+little-endian UInt64 byte count followed by the raw little-endian values, encoded as one stream,
+which is what vtkXMLWriter (and meshio) write without a compressor (``header_type="UInt64"``).
+Binary keeps float64 exact and NaN readable, which VTK's ASCII parser is not. Connectivity and
+offsets are Int64, the cell types UInt8, as VTK's own writer stores them.
+
+In ParaView, "Render Lines As Tubes" or the Tube filter draws the fibre with its thickness;
+the ``.pvd`` collection gives the time slider the step times (s, or the pseudo-time of a static
+solve).
 
 Units stay SI (m, N, ...): there is no unit metadata in VTK, so the array names should carry
 the unit, e.g. ``contact_force_N`` or ``gap_m``.
 
 The files are published atomically: every file is first written under a temporary name, then
-the ``.vtp`` files are renamed and the ``.pvd`` last, so a ``.pvd`` under its final name only
+the ``.vtu`` files are renamed and the ``.pvd`` last, so a ``.pvd`` under its final name only
 ever points at complete step files.
 """
 
@@ -36,9 +43,11 @@ _VTK_TYPES: dict[str, tuple[str, str]] = {
     # numpy kind -> (VTK type name, little-endian numpy dtype written)
     "f": ("Float64", "<f8"),
     "i": ("Int64", "<i8"),
-    "u": ("Int64", "<i8"),
+    "u": ("UInt8", "u1"),  # only the cell types: _check_point_data turns unsigned into Int64
     "b": ("UInt8", "u1"),
 }
+
+_VTK_LINE = 3  # VTK cell type of a two-node line segment (vtkCellType.h)
 
 
 def encode_binary(values: npt.NDArray[np.generic]) -> str:
@@ -70,22 +79,23 @@ def _data_array(name: str | None, values: npt.NDArray[np.generic], components: i
     return f'<DataArray {attrs} format="binary">{body}</DataArray>'
 
 
-def _vtp_text(
+def _vtu_text(
     points: npt.NDArray[np.float64],
     point_data: Mapping[str, npt.NDArray[np.generic]],
     time: float,
 ) -> str:
     n = points.shape[0]
+    n_cells = max(n - 1, 0)
     lines = [
         '<?xml version="1.0"?>',
-        '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">',
-        "  <PolyData>",
+        '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
+        'header_type="UInt64">',
+        "  <UnstructuredGrid>",
         "    <FieldData>",
         '      <DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" '
         f'format="binary">{encode_binary(np.array([time], dtype="<f8"))}</DataArray>',
         "    </FieldData>",
-        f'    <Piece NumberOfPoints="{n}" NumberOfVerts="0" NumberOfLines="{1 if n else 0}" '
-        'NumberOfStrips="0" NumberOfPolys="0">',
+        f'    <Piece NumberOfPoints="{n}" NumberOfCells="{n_cells}">',
     ]
     scalars = [k for k, v in point_data.items() if v.ndim == 1]
     vectors = [k for k, v in point_data.items() if v.ndim == 2]
@@ -102,14 +112,17 @@ def _vtp_text(
     lines.append("      <Points>")
     lines.append("        " + _data_array("Points", points, 3))
     lines.append("      </Points>")
-    lines.append("      <Lines>")
-    conn = np.arange(n, dtype=np.int64)
-    offsets = np.array([n] if n else [], dtype=np.int64)
-    lines.append("        " + _data_array("connectivity", conn, 1))
+    lines.append("      <Cells>")
+    # segment i joins nodes i and i + 1
+    conn = np.column_stack([np.arange(n_cells), np.arange(1, n_cells + 1)]).astype(np.int64)
+    offsets = 2 * np.arange(1, n_cells + 1, dtype=np.int64)
+    types = np.full(n_cells, _VTK_LINE, dtype=np.uint8)
+    lines.append("        " + _data_array("connectivity", conn.ravel(), 1))
     lines.append("        " + _data_array("offsets", offsets, 1))
-    lines.append("      </Lines>")
+    lines.append("        " + _data_array("types", types, 1))
+    lines.append("      </Cells>")
     lines.append("    </Piece>")
-    lines.append("  </PolyData>")
+    lines.append("  </UnstructuredGrid>")
     lines.append("</VTKFile>")
     return "\n".join(lines) + "\n"
 
@@ -141,6 +154,8 @@ def _check_point_data(
         a = np.asarray(values)
         if a.dtype.kind not in _VTK_TYPES:
             raise InputError(f"point_data[{name!r}] must hold numbers; got dtype {a.dtype}")
+        if a.dtype.kind == "u":
+            a = a.astype(np.int64)
         if a.shape not in ((s, n), (s, n, 3)):
             raise InputError(
                 f"point_data[{name!r}] must have shape ({s}, {n}) or ({s}, {n}, 3); "
@@ -162,7 +177,7 @@ def write_vtk_series(
     ----------
     path_pvd : path-like
         The collection file, ``<folder>/<stem>.pvd``. The step files are written beside it as
-        ``<stem>_0000.vtp``, ``<stem>_0001.vtp``, ... (at least four digits).
+        ``<stem>_0000.vtu``, ``<stem>_0001.vtu``, ... (at least four digits).
     positions : array_like, shape (s, n, 3)
         Node positions (m) at s steps.
     point_data : mapping of str to array_like, optional
@@ -170,8 +185,9 @@ def write_vtk_series(
         the unit (``gap_m``, ``drag_force_N``). Floats are written as Float64, integers as
         Int64, bools as UInt8. The first scalar and the first vector are marked active.
     times : array_like, shape (s,)
-        The ``timestep`` value of each step in the collection (time in s, or the load factor of
-        a static series); also stored as the field ``TimeValue`` of each step file.
+        The ``timestep`` value of each step in the collection: the time (s) of a dynamic run,
+        the pseudo-time or load factor of a static solve; also stored as the field
+        ``TimeValue`` of each step file.
 
     Returns
     -------
@@ -205,13 +221,13 @@ def write_vtk_series(
     data = _check_point_data(point_data or {}, s, n)
 
     digits = max(4, len(str(s - 1)))
-    names = [f"{pvd.stem}_{i:0{digits}d}.vtp" for i in range(s)]
+    names = [f"{pvd.stem}_{i:0{digits}d}.vtu" for i in range(s)]
     finals = [pvd.parent / name for name in names]
     staged: list[tuple[Path, Path]] = []
     try:
         for i, final in enumerate(finals):
             with atomic_output(final, replace=False) as tmp:
-                text = _vtp_text(pos[i], {k: v[i] for k, v in data.items()}, float(t[i]))
+                text = _vtu_text(pos[i], {k: v[i] for k, v in data.items()}, float(t[i]))
                 tmp.write_text(text, encoding="utf-8")
             staged.append((tmp, final))
         with atomic_output(pvd, replace=False) as tmp:

@@ -243,6 +243,9 @@ def solve_pseudo_transient(
                     state = plain.state
                     xs.append(state.positions.copy())
                     qs.append(state.quaternions.copy())
+                    # the unregularised solve (infinite pseudo-time) one more step on, so that
+                    # the pseudo-times stay strictly increasing (a judgement, for time axes)
+                    tau += 1.0 / c
                     taus.append(tau)
                     status, message = (
                         Status.CONVERGED,

@@ -216,6 +216,7 @@ def solve_whirl(
     c = c0
     t0 = time.perf_counter()
     xs, qs, oms = [state.positions.copy()], [state.quaternions.copy()], [omega]
+    taus = [0.0]  # pseudo-time (sum of the steps 1/c) of each stored state
     history: list[IncrementRecord] = []
     status, message = Status.FAILED, ""
     last_res = np.inf
@@ -262,6 +263,7 @@ def solve_whirl(
             xs.append(state.positions.copy())
             qs.append(state.quaternions.copy())
             oms.append(omega)
+            taus.append(taus[-1] + 1.0 / c)
             # true residual without the regularisation
             plain_r, _, plain_terms = model.residual(state, 1.0, False)
             dforce = plain_terms[model.loads.index(drag)].force
@@ -291,6 +293,9 @@ def solve_whirl(
                     xs.append(state.positions.copy())
                     qs.append(state.quaternions.copy())
                     oms.append(omega)
+                    # the unregularised solve (infinite pseudo-time) one more step on, so that
+                    # the pseudo-times stay strictly increasing (a judgement, for time axes)
+                    taus.append(taus[-1] + 1.0 / c)
                     history.append(
                         IncrementRecord(1.0, np.inf, final.iterations, final.residuals, True)
                     )
@@ -330,7 +335,12 @@ def solve_whirl(
         message=message,
         history=history,
         wall_time=time.perf_counter() - t0,
-        diagnostics={"omega": omega, "omega_history": np.array(oms), "initial_damping": c0},
+        diagnostics={
+            "omega": omega,
+            "omega_history": np.array(oms),
+            "pseudo_time": np.array(taus),
+            "initial_damping": c0,
+        },
     )
     if status is not Status.CONVERGED and raise_on_failure:
         raise SolverError(message)

@@ -7,7 +7,10 @@
 ``OUT/sweep.nc``
     The same with a ``case`` dimension (parameters and scalar metrics as variables; the wrap
     angles as ``(case, section)``) and, when every finished case has the same node count, the
-    final fibre positions ``(case, node, xyz)``.
+    final fibre positions ``(case, node, xyz)``. CF-1.10: a parameter's variable is its dotted
+    key with every character other than a letter, digit or underscore replaced by ``_``
+    (``fiber.linear_density_dtex`` -> ``fiber_linear_density_dtex``, :func:`cf_variable_name`),
+    the key itself in the variable's attribute ``sweep_key``, its unit from the schema.
 ``OUT/plots/<metric>_vs_<param>.png``
     Each metric against each parameter; for a two-parameter grid also
     ``OUT/plots/<metric>_map.png``, a heat map over the grid.
@@ -23,18 +26,20 @@ import io
 import json
 import math
 import re
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from vortexfiber.results import atomic_output, write_netcdf
+from vortexfiber.results import atomic_output, history_line, write_netcdf
 from vortexfiber.sweep.execute import CASES_DIR, ERROR_NAME, SUMMARY_NAME
 from vortexfiber.sweep.spec import Case
 
 __all__ = [
     "METRICS",
     "build_dataset",
+    "cf_variable_name",
     "collect_rows",
     "write_index",
     "write_plots",
@@ -149,7 +154,7 @@ def _final_positions(out: Path, rows: list[dict[str, Any]]) -> np.ndarray | None
             continue
         path = out / CASES_DIR / row["case_id"] / "result.nc"
         try:
-            with xr.open_dataset(path, engine="netcdf4") as ds:
+            with xr.open_dataset(path, engine="netcdf4", decode_times=False) as ds:
                 finals.append(np.asarray(ds["position"].isel({ds["position"].dims[0]: -1})))
         except (OSError, KeyError, ValueError):
             finals.append(None)
@@ -164,6 +169,23 @@ def _final_positions(out: Path, rows: list[dict[str, Any]]) -> np.ndarray | None
     return arr
 
 
+def cf_variable_name(key: str, taken: set[str] | frozenset[str] = frozenset()) -> str:
+    """A CF variable name for a dotted setting key (CF 2.3: a letter first, then letters, digits
+    and underscores): other characters become ``_``; ``p_`` is put in front of a name that does
+    not start with a letter, and ``_param`` after one that is already in ``taken``."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", key)
+    if not name[:1].isalpha():
+        name = "p_" + name
+    while name in taken:
+        name += "_param"
+    return name
+
+
+def _cf_units(unit: str) -> str:
+    # The schema writes angles as "deg", which UDUNITS (and so CF) does not know.
+    return {"deg": "degree", "": "1"}.get(unit, unit)
+
+
 def build_dataset(
     out: Path,
     rows: list[dict[str, Any]],
@@ -176,22 +198,46 @@ def build_dataset(
 
     n = len(rows)
     coords: dict[str, Any] = {
-        "case": ("case", np.arange(n, dtype=np.int64), {"long_name": "case index"})
+        "case": ("case", np.arange(n, dtype=np.int64), {"units": "1", "long_name": "case index"})
     }
     data: dict[str, Any] = {
-        "case_id": ("case", np.array([r["case_id"] for r in rows], dtype=object)),
-        "status": ("case", np.array([r["status"] for r in rows], dtype=object)),
-        "error": ("case", np.array([r["error"] for r in rows], dtype=object)),
+        "case_id": (
+            "case",
+            np.array([r["case_id"] for r in rows], dtype=object),
+            {"long_name": "case folder name under cases/"},
+        ),
+        "status": (
+            "case",
+            np.array([r["status"] for r in rows], dtype=object),
+            {"long_name": "status of the case (converged, failed, pending, ...)"},
+        ),
+        "error": (
+            "case",
+            np.array([r["error"] for r in rows], dtype=object),
+            {"long_name": "error message of a failed case"},
+        ),
     }
+    from vortexfiber.config import field_spec
+
+    taken = {"case", "section", "node", "xyz", *data, "wrap_angle_deg", "final_position"}
+    taken |= {m[0] for m in METRICS}
+    names: dict[str, str] = {}  # dotted key -> variable name
     for p in params:
         vals = [r.get(p) for r in rows]
+        spec = field_spec(p)
+        var_attrs = {"long_name": f"sweep parameter {p}", "sweep_key": p, "role": "parameter"}
+        if spec is not None and spec.description:
+            var_attrs["comment"] = spec.description
         if all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals):
             arr: np.ndarray = np.array(vals, dtype=np.float64)
+            var_attrs["units"] = _cf_units(spec.unit if spec is not None else "")
         else:
             arr = np.array(
                 [json.dumps(v) if isinstance(v, list) else str(v) for v in vals], dtype=object
             )
-        data[p] = ("case", arr, {"long_name": f"sweep parameter {p}", "role": "parameter"})
+        names[p] = cf_variable_name(p, taken)
+        taken.add(names[p])
+        data[names[p]] = ("case", arr, var_attrs)
     if n_sections:
         angles = np.array(
             [[r[f"wrap_angle_cone{k + 1}_deg"] for k in range(n_sections)] for r in rows],
@@ -200,12 +246,12 @@ def build_dataset(
         data["wrap_angle_deg"] = (
             ("case", "section"),
             angles,
-            {"units": "deg", "long_name": "wrap angle between fibre and cone generatrix"},
+            {"units": "degree", "long_name": "wrap angle between fibre and cone generatrix"},
         )
         coords["section"] = (
             "section",
             np.arange(1, n_sections + 1, dtype=np.int64),
-            {"long_name": "cone section (1: at the tip)"},
+            {"units": "1", "long_name": "cone section (1: at the tip)"},
         )
     for name, _, unit, long_name in METRICS:
         data[name] = (
@@ -220,9 +266,27 @@ def build_dataset(
             pos,
             {"units": "m", "long_name": "final (equilibrium) node position"},
         )
-        coords["xyz"] = ("xyz", np.array(["x", "y", "z"], dtype=object))
+        # a label (CF 6.1), not a coordinate variable: CF coordinate variables are numeric
+        coords["component"] = (
+            "xyz",
+            np.array(["x", "y", "z"], dtype=object),
+            {"long_name": "Cartesian component"},
+        )
     ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update({"title": "vortexfiber parameter sweep", "parameters": json.dumps(params)})
+    from vortexfiber import __version__  # lazy: the package imports its submodules first
+
+    created = datetime.now(UTC).isoformat(timespec="seconds")
+    ds.attrs.update(
+        {
+            "title": "vortexfiber parameter sweep",
+            "Conventions": "CF-1.10",
+            "software": f"vortexfiber {__version__}",
+            "created": created,
+            "history": history_line(created),
+            "parameters": json.dumps(params),
+            "parameter_variables": json.dumps(names),
+        }
+    )
     if attrs:
         ds.attrs.update(attrs)
     return ds
