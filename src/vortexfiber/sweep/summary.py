@@ -12,8 +12,11 @@
     (``fiber.linear_density_dtex`` -> ``fiber_linear_density_dtex``, :func:`cf_variable_name`),
     the key itself in the variable's attribute ``sweep_key``, its unit from the schema.
 ``OUT/plots/<metric>_vs_<param>.png``
-    Each metric against each parameter; for a two-parameter grid also
-    ``OUT/plots/<metric>_map.png``, a heat map over the grid.
+    Each metric against each parameter, axes labelled with the setting's words and its unit
+    from the schema, tick labels without an offset (a sweep over 0.002 deg reads plainly);
+    failed and pending cases, and finished ones without a value, are marked along the bottom
+    and counted in the legend and the title. For a two-parameter grid also
+    ``OUT/plots/<metric>_map.png``, a heat map over the grid whose empty cells say why.
 
 Everything is built from the files, never from the order in which cases finished, so the
 tables of a resumed sweep, or of any backend and worker count, are the same.
@@ -41,6 +44,8 @@ __all__ = [
     "build_dataset",
     "cf_variable_name",
     "collect_rows",
+    "metric_figure",
+    "param_label",
     "write_index",
     "write_plots",
     "write_summary",
@@ -301,6 +306,33 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
 
+def param_label(key: str) -> str:
+    """Axis label of a setting: its words and its unit from the schema.
+
+    ``nozzle.jet_angle_deg`` -> ``"nozzle jet angle (deg)"``, ``mesh.elements`` ->
+    ``"mesh elements"`` (a unit suffix of the key's last part is dropped, the unit is stated).
+    """
+    from vortexfiber.config import field_spec
+
+    spec = field_spec(key)
+    unit = spec.unit if spec is not None else ""
+    *sections, last = key.split(".")
+    words = last.split("_")
+    if unit and len(words) > 1 and words[-1].lower() == unit.lower():
+        words = words[:-1]
+    text = " ".join([*sections, *words]).replace("_", " ")
+    return f"{text} ({unit})" if unit else text
+
+
+def _metric_label(metric: str, unit: str) -> str:
+    m = re.fullmatch(r"wrap_angle_cone(\d+)_deg", metric)
+    if m:
+        text = f"wrap angle on cone {m.group(1)}"
+    else:
+        text = next((lm for name, _, _, lm in METRICS if name == metric), metric)
+    return f"{text} ({unit})" if unit and unit != "1" else text
+
+
 def _plot_metrics(rows: list[dict[str, Any]], n_sections: int) -> list[tuple[str, str]]:
     names = [(f"wrap_angle_cone{k + 1}_deg", "deg") for k in range(n_sections)]
     names += [(m[0], m[2]) for m in METRICS]
@@ -312,11 +344,95 @@ def _save(fig: Any, path: Path) -> None:
         fig.savefig(tmp, format="png", dpi=110)
 
 
+def _plain_ticks(ax: Any) -> None:
+    """No offset on either axis: a sweep over 30.000-30.002 deg reads 30.000, 30.001, ...,
+    not 0.000 ... 0.002 + 3e1."""
+    for axis in (ax.xaxis, ax.yaxis):
+        fmt = axis.get_major_formatter()
+        if hasattr(fmt, "set_useOffset"):
+            fmt.set_useOffset(False)
+
+
+def _param_ticks(ax: Any, values: list[float]) -> None:
+    """Ticks at the swept values when they are few, else at most six round ones; slanted when
+    they are long, so that neighbours never overlap."""
+    from matplotlib.ticker import MaxNLocator
+
+    if len(values) <= 6:
+        ax.set_xticks(values, [f"{v:.6g}" for v in values])
+        longest = max(len(f"{v:.6g}") for v in values)
+    else:
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+        longest = max(len(f"{v:.6g}") for v in values)
+    if longest * min(len(values), 7) > 36:
+        ax.tick_params(axis="x", labelrotation=30)
+        for label in ax.get_xticklabels():
+            label.set_horizontalalignment("right")
+
+
+def metric_figure(
+    rows: list[dict[str, Any]], metric: str, unit: str, param: str, numeric: list[str], mode: str
+) -> Any:  # -> matplotlib.figure.Figure
+    """One metric against one parameter: finished cases as dots (lines per value of a grid's
+    other parameter); failed and pending cases, and finished ones without a value (NaN), as
+    marks along the bottom, counted in the legend and the title."""
+    from matplotlib.figure import Figure
+    from matplotlib.transforms import blended_transform_factory
+
+    ok = [r for r in rows if r["status"] not in ("failed", "pending")]
+    has = [r for r in ok if math.isfinite(_num(r[metric]))]
+    no_value = [r for r in ok if not math.isfinite(_num(r[metric]))]
+    failed = [r for r in rows if r["status"] == "failed"]
+    pending = [r for r in rows if r["status"] == "pending"]
+    fig = Figure(figsize=(6.0, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    others = [q for q in numeric if q != param]
+    groups: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    if mode == "grid" and len(others) == 1:
+        for r in has:
+            groups.setdefault((r[others[0]],), []).append(r)
+    else:
+        groups[()] = has
+    for key, grp in sorted(groups.items()):
+        grp = sorted(grp, key=lambda r: r[param])
+        label = f"{param_label(others[0])} = {key[0]:g}" if key else None
+        ax.plot(
+            [r[param] for r in grp], [r[metric] for r in grp], "o-" if key else "o", label=label
+        )
+    # cases without a value: at their parameter value, along the bottom of the axes
+    bottom = blended_transform_factory(ax.transData, ax.transAxes)
+    marks = (
+        (failed, "x", "tab:red", "failed"),
+        (pending, "+", "0.4", "pending (not run)"),
+        (no_value, "v", "tab:orange", "finished, no value (NaN)"),
+    )
+    for grp, marker, colour, what in marks:
+        if grp:
+            ax.plot([r[param] for r in grp], [0.03] * len(grp), marker, ls="", color=colour,
+                    ms=8, mew=2, transform=bottom, clip_on=False,
+                    label=f"{what}: {len(grp)}")  # fmt: skip
+    ax.set_xlabel(param_label(param))
+    ax.set_ylabel(_metric_label(metric, unit))
+    short = {"failed": "failed", "pending (not run)": "pending", "finished, no value (NaN)": "NaN"}
+    missing = [f"{len(g)} {short[w]}" for g, _, _, w in marks if g]
+    note = f"; marked at the bottom: {', '.join(missing)}" if missing else ""
+    ax.set_title(f"{len(has)} of {len(rows)} cases plotted{note}", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    _param_ticks(ax, sorted({r[param] for r in rows}))
+    _plain_ticks(ax)
+    if missing:
+        ax.margins(y=0.15)  # room for the marks along the bottom
+    if len(groups) > 1 or missing:
+        ax.legend(fontsize=8)
+    return fig
+
+
 def write_plots(
     folder: Path, rows: list[dict[str, Any]], params: list[str], n_sections: int, mode: str
 ) -> list[Path]:
-    """Each metric against each numeric parameter (finished cases as dots, with the grid's other
-    parameters as separate lines), and for a two-parameter grid a heat map of each metric."""
+    """Each metric against each numeric parameter (:func:`metric_figure`), and for a
+    two-parameter grid a heat map of each metric. A metric without a value in any finished
+    case gets no plot."""
     from matplotlib.figure import Figure
 
     ok = [r for r in rows if r["status"] not in ("failed", "pending")]
@@ -330,27 +446,7 @@ def write_plots(
         if not np.isfinite(y_all).any():
             continue
         for p in numeric:
-            fig = Figure(figsize=(6.0, 4.2), layout="constrained")
-            ax = fig.add_subplot()
-            others = [q for q in numeric if q != p]
-            groups: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
-            if mode == "grid" and len(others) == 1:
-                for r in ok:
-                    groups.setdefault((r[others[0]],), []).append(r)
-            else:
-                groups[()] = ok
-            for key, grp in sorted(groups.items()):
-                grp = sorted(grp, key=lambda r: r[p])
-                x = [r[p] for r in grp]
-                y = [r[metric] for r in grp]
-                label = f"{others[0]} = {key[0]:g}" if key else None
-                ax.plot(x, y, "o-" if key else "o", label=label)
-            ax.set_xlabel(p)
-            ax.set_ylabel(f"{metric} [{unit}]")
-            ax.set_title(f"{metric} vs {p} ({len(ok)} cases)", fontsize=10)
-            ax.grid(True, alpha=0.3)
-            if len(groups) > 1:
-                ax.legend(fontsize=8)
+            fig = metric_figure(rows, metric, unit, p, numeric, mode)
             path = folder / f"{_safe(metric)}_vs_{_safe(p)}.png"
             _save(fig, path)
             written.append(path)
@@ -359,8 +455,12 @@ def write_plots(
             xs = sorted({r[px] for r in rows})
             ys = sorted({r[py] for r in rows})
             grid = np.full((len(ys), len(xs)), np.nan)
-            for r in ok:
-                grid[ys.index(r[py]), xs.index(r[px])] = r[metric]
+            state = np.full((len(ys), len(xs)), "pending", dtype=object)
+            for r in rows:
+                j, i = ys.index(r[py]), xs.index(r[px])
+                state[j, i] = r["status"] if r["status"] in ("failed", "pending") else "no value"
+                if r["status"] not in ("failed", "pending"):
+                    grid[j, i] = r[metric]
             fig = Figure(figsize=(6.0, 4.6), layout="constrained")
             ax = fig.add_subplot()
             im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
@@ -368,11 +468,15 @@ def write_plots(
             ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
             for j in range(len(ys)):
                 for i in range(len(xs)):
-                    txt = "failed" if not np.isfinite(grid[j, i]) else f"{grid[j, i]:.4g}"
-                    ax.text(i, j, txt, ha="center", va="center", color="w", fontsize=8)
-            ax.set_xlabel(px)
-            ax.set_ylabel(py)
-            ax.set_title(f"{metric} [{unit}]", fontsize=10)
+                    ok_cell = np.isfinite(grid[j, i])
+                    txt = f"{grid[j, i]:.4g}" if ok_cell else str(state[j, i])
+                    colour = "w" if ok_cell else "tab:red"
+                    ax.text(i, j, txt, ha="center", va="center", color=colour, fontsize=8)
+            ax.set_xlabel(param_label(px))
+            ax.set_ylabel(param_label(py))
+            n_missing = int(np.count_nonzero(~np.isfinite(grid)))
+            note = f"; {n_missing} of {grid.size} cells without a value" if n_missing else ""
+            ax.set_title(_metric_label(metric, unit) + note, fontsize=10)
             fig.colorbar(im, ax=ax)
             path = folder / f"{_safe(metric)}_map.png"
             _save(fig, path)
