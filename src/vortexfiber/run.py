@@ -438,8 +438,6 @@ def _figure_text(scenario: Scenario, res: ScenarioRun) -> str:
             lines.append(f" cone {k + 1}: not on the surface{ref_txt}")
         else:
             lines.append(f" cone {k + 1}: {float(w.wrap_angle_deg[k]):5.1f} deg{ref_txt}")
-    hand = _helix_hand(w)
-    lines.append(f"turns on the cone: {abs(_cone_turns(w)):.2f}" + (f" ({hand})" if hand else ""))
     if res.omega is not None:
         lines.append(f"whirl: {res.omega:.4g} rad/s ({res.omega * _RPM_PER_RAD_S:,.0f} rpm)")
     lines.append(
@@ -674,6 +672,8 @@ def _write_figure(path: Path, scenario: Scenario, res: ScenarioRun) -> None:
         path=path,
         extra_text=_figure_text(scenario, res),
         casing_profile=None if res.problem.casing is None else res.problem.casing.profile,
+        cone_turns=_cone_turns(res.wrap),  # the turns block states them with one sign
+        helix_hand=_helix_hand(res.wrap),
     )
 
 

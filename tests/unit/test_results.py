@@ -567,6 +567,51 @@ def test_tangent_matches_rod_convention(rng: np.random.Generator) -> None:
     np.testing.assert_allclose(tangents_from_quaternions(q), d1, rtol=0, atol=1e-15)
 
 
+def test_plot_trajectory_turns_text_one_sign_convention() -> None:
+    pos, profile = wrapped_fibre()
+    fig = plot_trajectory(pos, profile, extra_text="status: ok", cone_turns=-0.75, helix_hand="S")
+    (text,) = [t.get_text() for t in fig.axes[5].texts]
+    # the whole fibre's turns, independently: unwrapped azimuth from head to tail
+    phi = np.unwrap(np.arctan2(pos[:, 1], pos[:, 0]))
+    whole = (phi[-1] - phi[0]) / (2.0 * np.pi)
+    assert whole == pytest.approx(1.5 + math.atan2(1.0, 1.5) / (2.0 * np.pi), abs=1e-9)
+    lines = text.splitlines()
+    k = lines.index("turns about +z, head to tail")
+    assert lines[k + 1] == "(+ counter-clockwise, - clockwise):"
+    assert lines[k + 2] == " on the cone surface  -0.75  (S helix)"
+    assert lines[k + 3] == f" whole fibre         {whole:+6.2f}"
+    assert "wraps" not in text and "turns on the cone" not in text
+    assert lines[-1] == "status: ok"
+
+
+def test_plot_trajectory_titles_clear_of_axis_labels() -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    # The default run's shape: one turn on the cones from the tip out to r = 5.4 mm at
+    # z = 11.2 mm, then along the casing; its 3D z label ran into the side view's title.
+    zw = np.linspace(0.0, 11.2e-3, 60)
+    rw = 0.6e-3 + zw * (4.8 / 11.2)
+    th = np.linspace(0.0, -2.0 * np.pi, 60)
+    wrap = np.column_stack([rw * np.cos(th), rw * np.sin(th), zw])
+    tail = np.column_stack([np.full(8, rw[-1]), np.zeros(8), np.linspace(11.4e-3, 13.5e-3, 8)])
+    profile = 1e-3 * np.array([[0.0, 0.55], [0.0, 0.6], [5.25, 1.5], [11.15, 4.9], [20.0, 4.9]])
+    fig = plot_trajectory(np.vstack([wrap, tail]), profile, title="a title\nand a second line")
+    FigureCanvasAgg(fig).draw()
+    titles = [ax.title for ax in fig.axes] + [ax._left_title for ax in fig.axes]
+    titles = [t for t in titles if t.get_text()]
+    labels = [
+        axis.label
+        for ax in fig.axes
+        for axis in (ax.xaxis, ax.yaxis, *((ax.zaxis,) if hasattr(ax, "zaxis") else ()))
+        if axis.label.get_text()
+    ]
+    assert len(titles) == 4 and len(labels) >= 8
+    for t in titles:
+        for lab in labels:
+            a, b = t.get_window_extent(), lab.get_window_extent()
+            assert not a.overlaps(b), (t.get_text(), lab.get_text())
+
+
 def test_plot_trajectory_draws_the_casing() -> None:
     pos, profile = wrapped_fibre()
     casing = np.array([[0.0, 1.5e-3], [2.55e-3, 1.5e-3], [5.25e-3, 1.98e-3]])

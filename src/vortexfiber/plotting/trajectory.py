@@ -19,7 +19,7 @@ from vortexfiber.errors import InputError
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["COLOR_BY", "outer_envelope", "plot_trajectory"]
+__all__ = ["COLOR_BY", "outer_envelope", "plot_trajectory", "title_clashes", "turns_text"]
 
 COLOR_BY: tuple[str, ...] = ("arc_length", "H")
 
@@ -98,6 +98,8 @@ def plot_trajectory(
     color_by: Literal["arc_length", "H"] = "arc_length",
     dpi: int = 150,
     casing_profile: npt.ArrayLike | None = None,
+    cone_turns: float | None = None,
+    helix_hand: str = "",
 ) -> Figure:
     """Draw a fibre configuration on the spindle.
 
@@ -132,13 +134,20 @@ def plot_trajectory(
     casing_profile : array_like, shape (k, 2), optional
         The nozzle casing's (z, R_w) points in m (``Casing.profile``), drawn in the meridian
         view as a dash-dot line, continued as cylinders beyond its ends.
+    cone_turns : float, optional
+        Turns about +z of the part of the fibre on the cone surface (signed like the whole
+        fibre's, e.g. ``sum(WrapMetrics.section_turns)``), listed under the whole fibre's.
+    helix_hand : str, optional
+        ``"S"`` or ``"Z"``: the hand of the helix on the cone, printed after ``cone_turns``.
 
     Returns
     -------
     matplotlib.figure.Figure
         With six axes, in this order: 3D view, side view, meridian view, end view, colour bar,
         and a frameless panel with the key (head, tail, spindle) and the summary text
-        (nodes, length, H range, net turns about +z, then ``extra_text``).
+        (nodes, length, H range, the turns about +z of the whole fibre and, with
+        ``cone_turns``, of its part on the cone, with one sign convention, then
+        ``extra_text``).
 
     Raises
     ------
@@ -424,8 +433,8 @@ def plot_trajectory(
     info.legend(handles=handles, loc="upper left", frameon=False, fontsize=9)
     summary = (
         f"nodes {p.shape[0]}, length {s[-1]:.3g} mm\n"
-        f"H from {z.min():.3g} to {z.max():.3g} mm\n"
-        f"wraps {_turns(x, y):+.2f} turns about +z"
+        f"H from {z.min():.3g} to {z.max():.3g} mm\n\n"
+        + turns_text(_turns(x, y), cone_turns, helix_hand)
     )
     if extra_text:
         summary += "\n\n" + extra_text
@@ -433,6 +442,7 @@ def plot_trajectory(
               transform=info.transAxes)  # fmt: skip
     if title:
         fig.suptitle(title, fontsize=13)
+    _clear_titles(fig, ax3, (2 * half, 2 * half, z_box), zoom)
 
     if path is not None:
         from vortexfiber.results.netcdf import atomic_output
@@ -441,6 +451,44 @@ def plot_trajectory(
         with atomic_output(final) as tmp:
             fig.savefig(tmp, format="png", dpi=dpi)
     return fig
+
+
+def title_clashes(fig: Figure) -> list[tuple[str, str]]:
+    """(title, axis label) pairs of a figure whose boxes overlap, as drawn (needs a layout
+    pass, e.g. ``fig.draw_without_rendering()``)."""
+    titles = [
+        t
+        for ax in fig.axes
+        for t in (ax.title, getattr(ax, "_left_title", None), getattr(ax, "_right_title", None))
+        if t is not None and t.get_text()
+    ]
+    labels = [
+        axis.label
+        for ax in fig.axes
+        for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None))
+        if axis is not None and axis.label.get_text() and axis.label.get_visible()
+    ]
+    return [
+        (t.get_text(), lab.get_text())
+        for t in titles
+        for lab in labels
+        if t.get_window_extent().overlaps(lab.get_window_extent())
+    ]
+
+
+def _clear_titles(fig: Figure, ax3: Any, aspect: tuple[float, float, float], zoom: float) -> None:
+    """Shrink the 3D box until no panel title overlaps an axis label.
+
+    The 3D box is enlarged into the axes' margins (``zoom``), so its axis labels can reach out
+    of the axes, where constrained layout does not see them: the z label then runs into the
+    title of the side view below. Each pass lays the figure out and shrinks the box by 8 %.
+    """
+    for _ in range(10):
+        fig.draw_without_rendering()
+        if not title_clashes(fig):
+            return
+        zoom *= 0.92
+        ax3.set_box_aspect(aspect, zoom=zoom)
 
 
 def _clip_segments_z(
@@ -485,6 +533,22 @@ def _hidden(
         inside = c < 0.0  # within the solid's outer radius: in the wall or the bore
         behind = (b < 0.0) & (b * b - 4.0 * a * c >= 0.0)
         return np.asarray(np.isfinite(radius) & (inside | behind))
+
+
+def turns_text(whole: float, cone: float | None = None, hand: str = "") -> str:
+    """The turns block of the figure's text: one heading that states the sign convention, then
+    the whole fibre's turns and, when given, those on the cone surface (and the helix hand).
+
+    Both counts are signed the same way (+ counter-clockwise about +z, seen from downstream,
+    from head to tail), so that the printed summary's "0.75 turns on the cone, clockwise"
+    reads here as -0.75.
+    """
+    lines = ["turns about +z, head to tail", "(+ counter-clockwise, - clockwise):"]
+    if cone is not None:
+        helix = f"  ({hand} helix)" if hand else ""
+        lines.append(f" on the cone surface {cone:+6.2f}{helix}")
+    lines.append(f" whole fibre         {whole:+6.2f}")
+    return "\n".join(lines)
 
 
 def _turns(x: npt.NDArray[np.float64], y: npt.NDArray[np.float64]) -> float:
