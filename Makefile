@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.stamp-install
 OUT ?= out
 
-.PHONY: run test browser openfoam lint typecheck validate bench setup clean
+.PHONY: run test browser openfoam udunits lint typecheck validate bench setup clean
 
 setup: $(STAMP)
 
@@ -27,7 +27,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 run: $(STAMP)
 	$(BIN)/vortexfiber run -o $(OUT)
 
-test: $(STAMP) lint typecheck browser openfoam
+test: $(STAMP) lint typecheck browser openfoam udunits
 	$(BIN)/python -m pytest -q --durations=12
 
 # The CFD tests (tests/cfd) build and run an OpenFOAM case: install Debian's openfoam (v1912,
@@ -37,6 +37,17 @@ openfoam:
 	  echo "installing Debian package openfoam"; \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends openfoam) || \
 	  (sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends openfoam); \
+	fi
+
+# The CF compliance test (tests/unit/test_output_files.py) runs compliance-checker, whose
+# cf-units needs the UDUNITS-2 library. Its wheels bundle it; where pip had to build cf-units
+# from source and it does not import, install Debian's libudunits2-dev and build it again.
+udunits: $(STAMP)
+	@if ! $(BIN)/python -c 'import cf_units' >/dev/null 2>&1; then \
+	  echo "installing Debian package libudunits2-dev"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends libudunits2-dev) || \
+	  (sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends libudunits2-dev); \
+	  $(BIN)/python -m pip install -q --force-reinstall --no-deps --no-binary cf-units cf-units; \
 	fi
 
 # The report's browser test (tests/browser) drives Debian's chromium through its chromedriver;

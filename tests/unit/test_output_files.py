@@ -109,7 +109,6 @@ def _cf_errors(path: Path, tmp: Path) -> tuple[list[str], str]:
 
 @pytest.mark.parametrize("which", ["static", "dynamic", "sweep"])
 def test_cf_compliance_checker_finds_no_errors(which, request, tmp_path) -> None:
-    pytest.importorskip("compliance_checker")
     folder = request.getfixturevalue(f"{which}_out")
     path = folder / ("sweep.nc" if which == "sweep" else "result.nc")
     errors, output = _cf_errors(path, tmp_path)
@@ -157,7 +156,8 @@ def _pvd(folder: Path) -> list[tuple[float, str]]:
 
 @pytest.mark.parametrize("which", ["static", "dynamic"])
 def test_every_vtk_file_reads_back_with_meshio(which, request) -> None:
-    meshio = pytest.importorskip("meshio")
+    import meshio  # the test extra has it, as compliance-checker
+
     folder = request.getfixturevalue(f"{which}_out")
     ds = read_result(folder / "result.nc")
     positions = ds["position"].values
