@@ -100,7 +100,7 @@ class RunOutputs:
     vtk_collection : pathlib.Path or None
         ``fiber.pvd`` (None with ``output.vtk = false``).
     vtk_steps : list of pathlib.Path
-        The ``fiber_NNNN.vtp`` step files, in step order (empty without VTK).
+        The ``fiber_NNNN.vtu`` step files, in step order (empty without VTK).
     figure : pathlib.Path or None
         ``trajectory.png`` (None with ``output.figures = false``).
     report : pathlib.Path or None

@@ -5,7 +5,8 @@ Plain functions of arrays, independent of the solver:
 - :func:`build_dataset` collects positions, quaternions and optional nodal fields into an
   :class:`xarray.Dataset` with units, derived tangents and cylindrical coordinates;
 - :func:`write_netcdf` / :func:`read_result` store and load it (written atomically);
-- :func:`write_vtk_series` writes ParaView PolyData files and a ``.pvd`` collection.
+- :func:`write_vtk_series` writes VTK UnstructuredGrid ``.vtu`` files (ParaView, meshio) and a
+  ``.pvd`` collection.
 """
 
 from .dataset import (
