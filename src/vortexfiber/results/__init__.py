@@ -5,14 +5,18 @@ Plain functions of arrays, independent of the solver:
 - :func:`build_dataset` collects positions, quaternions and optional nodal fields into an
   :class:`xarray.Dataset` with units, derived tangents and cylindrical coordinates;
 - :func:`write_netcdf` / :func:`read_result` store and load it (written atomically);
-- :func:`write_vtk_series` writes ParaView PolyData files and a ``.pvd`` collection.
+- :func:`write_vtk_series` writes VTK UnstructuredGrid ``.vtu`` files (ParaView, meshio) and a
+  ``.pvd`` collection.
 """
 
 from .dataset import (
     HISTORY_VARIABLE_PREFIX,
     RESERVED_ATTRS,
+    TIME_UNITS,
     build_dataset,
     cylindrical,
+    history_line,
+    invocation,
     tangents_from_quaternions,
 )
 from .netcdf import atomic_output, read_result, write_netcdf
@@ -21,10 +25,13 @@ from .vtk import encode_binary, write_vtk_series
 __all__ = [
     "HISTORY_VARIABLE_PREFIX",
     "RESERVED_ATTRS",
+    "TIME_UNITS",
     "atomic_output",
     "build_dataset",
     "cylindrical",
     "encode_binary",
+    "history_line",
+    "invocation",
     "read_result",
     "tangents_from_quaternions",
     "write_netcdf",
