@@ -45,7 +45,9 @@ from vortexfiber.rod.section import Section
 from vortexfiber.solvers.dynamic import DynamicSolution
 from vortexfiber.solvers.newton import NewtonSettings
 from vortexfiber.solvers.pseudo import PseudoTransientSettings, solve_pseudo_transient
+from vortexfiber.solvers.stability import tangent_stability, unstable_message
 from vortexfiber.solvers.static import StaticSettings, StaticSolution, solve_static
+from vortexfiber.solvers.status import Status
 from vortexfiber.solvers.whirl import solve_whirl
 
 __all__ = [
@@ -436,7 +438,10 @@ def _solve_once(p: ScenarioProblem, initial: RodState, omega0: float | None, pro
             p.model, initial=initial, settings=pseudo, progress=progress
         ), None
     settings = StaticSettings(
-        increments=s.increments, max_increments=s.max_increments, newton=newton
+        increments=s.increments,
+        max_increments=s.max_increments,
+        newton=newton,
+        stability_check=False,  # once, at the end of solve_scenario
     )
     # load stepping starts from an equilibrium: the unloaded straight fibre (at load factor 0
     # the laid-back shape is not one)
@@ -445,9 +450,18 @@ def _solve_once(p: ScenarioProblem, initial: RodState, omega0: float | None, pro
 
 
 def solve_scenario(
-    scenario: Scenario, *, base_dir: Path | None = None, progress: bool = False
+    scenario: Scenario,
+    *,
+    base_dir: Path | None = None,
+    progress: bool = False,
+    stability_check: bool = True,
 ) -> ScenarioRun:
-    """Build and solve a scenario (static mode); see the module docstring."""
+    """Build and solve a scenario (static mode); see the module docstring.
+
+    ``stability_check``: check the final static state's stability (the eigenvalues of the
+    tangent nearest zero, :func:`vortexfiber.solvers.stability.tangent_stability`, about 0.1 s
+    on the default 400-element fibre); an unstable equilibrium gets the status ``unstable``.
+    """
     if scenario.solver.mode == "dynamic":
         from vortexfiber.scenario_dynamic import solve_dynamic_scenario
 
@@ -475,6 +489,12 @@ def solve_scenario(
             f"{sol.message}; penalty stiffness raised {rounds - 1} time(s) to meet the "
             f"penetration bound, {len(sol.history)} pseudo-time steps in all"
         )
+    if stability_check and sol.status is Status.CONVERGED:
+        check = tangent_stability(p.model, sol.state, 1.0)
+        sol.diagnostics["stability"] = check
+        if not check.stable:
+            sol.status = Status.UNSTABLE
+            sol.message = f"{sol.message}; {unstable_message(check)}"
     sol.wall_time = time.perf_counter() - t0  # the whole solve, all penalty rounds
     steps = _output_steps(len(sol.positions), 200)
     rod = p.model.rod

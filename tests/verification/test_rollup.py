@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pytest
 
 import vortexfiber as vf
+from vortexfiber.solvers.newton import solve_scales
 from vortexfiber.validation.cases import cantilever, rollup_tip
 
 
@@ -40,6 +42,13 @@ def test_arc_shape_for_any_moment(t: float) -> None:
     assert ang[2] == pytest.approx(t if t <= math.pi else t - 2 * math.pi, abs=1e-9)
 
 
+def _relative_floor(model: vf.Model, load: float) -> float:
+    """The round-off level of the relative residual that Newton uses (solve_scales): 256 eps
+    times the largest stiffness, over the force scale of the relative criterion."""
+    scales = solve_scales(model)
+    return scales.floor / max(load, scales.base_force)
+
+
 def test_quadratic_convergence_in_one_step() -> None:
     # Simo & Vu-Quoc: M = 8 pi with L = 1, EI = 2, 5 elements, one load step (a 2-loop roll-up)
     nodes = np.linspace([0, 0, 0], [1.0, 0, 0], 6)
@@ -51,10 +60,21 @@ def test_quadratic_convergence_in_one_step() -> None:
     sol = vf.solve_static(model, settings=settings)
     assert np.linalg.norm(sol.positions[-1, -1]) < 1e-8
     res = np.array(sol.history[-1].residuals)
-    # relative residuals: near the solution the exponent roughly doubles each iteration
-    # (quadratic convergence); the last step may stop early at the round-off floor
-    assert res[-1] < 1e-9
-    assert np.log(res[-1]) / np.log(res[-2]) > 1.8, res
+    # relative residuals; quadratic convergence shown above the round-off floor: the last
+    # step taken from a residual well above it (1e3 floors) and inside the basin (< 0.05)
+    # squares the residual (r_{k+1} <= r_k^2, the constant ||K^-1|| ||K'|| / 2 is below one
+    # here) or lands on the floor. The floor and the tolerance come from the problem's
+    # stiffness and load (solve_scales), not from this machine's round-off.
+    floor = _relative_floor(model, 8 * math.pi)
+    assert 1e-9 < floor < 1e-6
+    pairs = [(a, b) for a, b in itertools.pairwise(res) if 1e3 * floor < a < 0.05]
+    assert pairs, res
+    a, b = pairs[-1]
+    assert b <= max(a * a, 10 * floor), res
+    # converged by the solver's criterion: below the tolerance or the round-off floor (or,
+    # with a vanishing Newton step, within 100 times that: NewtonSettings.increment_tolerance)
+    assert sol.converged
+    assert res[-1] <= 100 * max(1e-12, floor), res
 
 
 def test_quadratic_convergence_mattiasson() -> None:

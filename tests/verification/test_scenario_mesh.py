@@ -13,6 +13,7 @@ import pytest
 
 from vortexfiber.config import apply_overrides, load_preset
 from vortexfiber.scenario import solve_scenario
+from vortexfiber.solvers.status import Status
 
 
 @pytest.fixture(scope="module")
@@ -43,3 +44,21 @@ def test_penetration_bound_and_wrap(runs) -> None:
         # the wrapped fibre sits on cone 1 with the paper's order of wrapping angle
         assert 40.0 < run.wrap.wrap_angle_deg[0] < 80.0
         assert np.isfinite(run.omega) and run.omega > 0
+
+
+def test_default_whirl_is_a_stable_equilibrium(runs) -> None:
+    """The stability check of the default solution (docs/rod-model.md, 'Stability'): no
+    negative eigenvalue, so the status stays converged; the eigenvalue nearest zero is the
+    neutral mode of the axisymmetric problem (zero in exact arithmetic: the whole fibre
+    turned about the spindle axis, translations e_z x x_i), the next one is of order one."""
+    run = runs[400]
+    check = run.solution.diagnostics["stability"]
+    assert run.solution.status is Status.CONVERGED and check.stable and check.negative == 0
+    print("default scenario:", check.summary(), check.eigenvalues)
+    assert abs(check.lowest) < 1e-5
+    assert np.sort(np.abs(check.eigenvalues))[1] > 0.1
+    x = run.solution.positions[-1]
+    turn = np.cross([0.0, 0.0, 1.0], x)
+    mode = check.mode[:, :3]
+    cosine = abs(np.sum(mode * turn)) / (np.linalg.norm(mode) * np.linalg.norm(turn))
+    assert cosine > 0.999

@@ -153,6 +153,18 @@ class Section:
         ck = np.column_stack([np.full_like(h, gj), np.full_like(h, ei2), np.full_like(h, ei3)])
         return cg, ck
 
+    def check_rotary_inertia(self, caller: str) -> None:
+        """Raise :class:`InputError` when the rod has mass but no rotary inertia about its
+        axis: the rotational DOFs then have no inertia and the mass matrix is singular."""
+        _, rot = self.inertia_per_length()
+        if self.mass_per_length > 0 and not np.all(rot > 0):
+            raise InputError(
+                f"{caller}: the section has mass but no rotary inertia; set "
+                "Section.rotary_inertia = (rhoJ, rhoI2, rhoI3) in kg m (for a homogeneous "
+                "section rhoI = mass_per_length * EI / EA and rhoJ = rhoI2 + rhoI3) or "
+                "Section.diameter (a solid round section), all > 0"
+            )
+
     def inertia_per_length(self) -> tuple[float, np.ndarray]:
         """Mass per length (kg/m) and rotary inertia per length (3,) in kg m (material axes)."""
         if self.rotary_inertia is not None:

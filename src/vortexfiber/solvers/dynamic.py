@@ -647,6 +647,8 @@ def solve_dynamic(
         # that otherwise makes the twist a fast, stiff, chaotic DOF (its polar inertia is
         # about 0.67 (l/d)^-2 of the transverse one, 1/270 on the default mesh)
         inertia = np.repeat(inertia.max(axis=1, keepdims=True), 3, axis=1)
+    if not np.all(inertia > 0):
+        rod.section.check_rotary_inertia("solve_dynamic")
     lf = load_factor if load_factor is not None else (lambda _t: 1.0)
     ctx = StepContext(
         model=model,

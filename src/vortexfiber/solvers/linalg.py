@@ -7,13 +7,19 @@ factorisation is kept so that Newton's monotonicity test can reuse it.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 from scipy.linalg import lapack
 
 from vortexfiber.errors import SolverError
 from vortexfiber.rod.assembly import BAND
 
-__all__ = ["BandLU", "solve_band"]
+__all__ = ["BandLU", "small_dense_blas", "solve_band"]
+
+#: BLAS threads for the small dense eigenproblems (modes, buckling, stability checks)
+SMALL_DENSE_THREADS = 1
 
 
 class BandLU:
@@ -42,3 +48,18 @@ class BandLU:
 def solve_band(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve ``A x = rhs`` for ``A`` in band storage (consumes ``ab``)."""
     return BandLU(ab).solve(rhs)
+
+
+@contextmanager
+def small_dense_blas(threads: int = SMALL_DENSE_THREADS) -> Iterator[None]:
+    """Limit the BLAS thread pools (OpenBLAS, MKL, BLIS) for small dense linear algebra.
+
+    A dense eigenproblem of a few hundred DOFs takes milliseconds on one thread; OpenBLAS's
+    default of one thread per core makes the threads wait for each other on a busy machine
+    (100 times slower was seen). ``threadpoolctl`` sets the limit for the block and restores
+    it after.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=threads, user_api="blas"):
+        yield

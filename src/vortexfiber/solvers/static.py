@@ -4,6 +4,18 @@ The load factor goes from 0 to 1 in increments; each increment is solved by Newt
 (:mod:`vortexfiber.solvers.newton`) from a secant predictor. A failed increment is retried with
 half the step; easy increments let the step grow. The result carries the state at every
 converged increment and the full convergence history.
+
+**Continuation** (``initial=``). From a given state ``q0`` the loads are not ramped from zero:
+the path is the Newton homotopy ``r(q, 1) - (1 - lambda) r(q0, 1) = 0`` (Allgower & Georg 1990,
+sec. 1.2), whose solution at ``lambda = 0`` is ``q0`` itself. When ``q0`` is an equilibrium of
+other loads, this ramps linearly from those loads to the model's. Prescribed DOFs go linearly
+from their values in ``q0`` to the model's values at load factor 1 (rotations along the
+geodesic), so a state that already has them keeps them.
+
+**Stability.** A converged solution is checked by
+:func:`vortexfiber.solvers.stability.tangent_stability` (``StaticSettings.stability_check``):
+an unstable equilibrium gets the status ``unstable`` and a message saying how to reach the
+stable branch.
 """
 
 from __future__ import annotations
@@ -18,6 +30,7 @@ from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import quat_conj, quat_exp, quat_log, quat_mul
 from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
+from vortexfiber.solvers.stability import tangent_stability, unstable_message
 from vortexfiber.solvers.status import IncrementRecord, Status
 
 __all__ = ["StaticSettings", "StaticSolution", "solve_static"]
@@ -37,6 +50,9 @@ class StaticSettings:
     geometric_update : rotate element chords with their nodes in the Newton update when only
         one node has fixed positions (see :func:`vortexfiber.rod.assembly.update_state_geometric`).
     newton : the Newton settings of each increment.
+    stability_check : check the stability of the converged equilibrium (the eigenvalues of the
+        tangent nearest zero, see :func:`vortexfiber.solvers.stability.tangent_stability`);
+        an unstable one gets the status ``unstable``. About one Newton iteration's cost.
     """
 
     increments: int = 1
@@ -48,6 +64,7 @@ class StaticSettings:
     predictor: bool = True
     geometric_update: bool = True
     newton: NewtonSettings = field(default_factory=NewtonSettings)
+    stability_check: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.increments, int | np.integer) or self.increments < 1:
@@ -67,6 +84,8 @@ class StaticSolution:
     quaternions : (steps, n, 4) node rotations.
     load_factors : (steps,).
     history : one :class:`IncrementRecord` per attempted increment (also the cut ones).
+    diagnostics : ``"stability"`` holds the :class:`StabilityCheck` of the final state when
+        it was checked.
     """
 
     model: Model
@@ -86,7 +105,19 @@ class StaticSolution:
 
     @property
     def converged(self) -> bool:
+        """A stable equilibrium was found (False for ``unstable``, see :attr:`equilibrium`)."""
         return self.status is Status.CONVERGED
+
+    @property
+    def equilibrium(self) -> bool:
+        """Newton converged: the state is an equilibrium, stable or not."""
+        return self.status in (Status.CONVERGED, Status.UNSTABLE)
+
+    @property
+    def lowest_eigenvalue(self) -> float | None:
+        """Lowest eigenvalue of the scaled tangent from the stability check (None if not run)."""
+        check = self.diagnostics.get("stability")
+        return None if check is None else float(check.lowest)
 
     @property
     def rotations(self) -> np.ndarray:
@@ -134,6 +165,28 @@ def _predict(state: RodState, prev: RodState | None, ratio: float) -> RodState:
     return RodState(x, q)
 
 
+def _continuation_impose(model: Model, start: RodState):
+    """``impose(state, lam)`` moving the fixed DOFs from ``start`` to the model's values."""
+    end = model.impose(start, 1.0)
+    fixed = model.fixed
+    rot_nodes = np.flatnonzero(fixed[:, 3:].all(axis=1))
+    rel = {
+        int(i): quat_log(quat_mul(end.quaternions[i], quat_conj(start.quaternions[i])))
+        for i in rot_nodes
+    }
+
+    def impose(state: RodState, lam: float) -> RodState:
+        x = state.positions.copy()
+        q = state.quaternions.copy()
+        pos = fixed[:, :3]
+        x[pos] = start.positions[pos] + lam * (end.positions[pos] - start.positions[pos])
+        for i, r in rel.items():
+            q[i] = quat_mul(quat_exp(lam * r), start.quaternions[i])
+        return RodState(x, q)
+
+    return impose
+
+
 def solve_static(
     model: Model,
     *,
@@ -151,7 +204,10 @@ def solve_static(
     model : the problem.
     increments : shortcut for ``settings.increments``.
     settings : :class:`StaticSettings`.
-    initial : start state (default: the reference configuration).
+    initial : continue from this state instead of ramping the loads from zero at the
+        reference configuration: the Newton homotopy of the module docstring, in
+        ``increments`` steps (one by default); prescribed DOFs go from their values in
+        ``initial`` to the model's. ``load_factors`` are then the homotopy parameter.
     progress : show a progress bar of the load factor (tqdm).
     raise_on_failure : raise :class:`SolverError` when the load cannot be applied; otherwise
         return the solution with ``status`` FAILED and the last converged state.
@@ -169,7 +225,14 @@ def solve_static(
 
     lam = 0.0
     step = 1.0 / settings.increments
-    state = model.impose(initial.copy() if initial is not None else rod.reference_state(), 0.0)
+    if initial is not None:
+        state = initial.copy()
+        impose = _continuation_impose(model, state)
+        offset = model.residual(state, 1.0, False)[0]
+    else:
+        state = model.impose(rod.reference_state(), 0.0)
+        impose = model.impose
+        offset = None
     prev: RodState | None = None
     prev_step = 0.0
     xs = [state.positions.copy()]
@@ -197,11 +260,14 @@ def solve_static(
             guess = _predict(state, prev, step / prev_step if prev_step > 0 else 0.0)
             if not settings.predictor:
                 guess = state.copy()
-            guess = model.impose(guess, target)
+            guess = impose(guess, target)
 
             def residual(s: RodState, tangent: bool, lam_t: float = target):
-                r, ab, terms = model.residual(s, lam_t, tangent)
-                fext = lam_t * model.dead.reshape(-1)
+                lf = lam_t if offset is None else 1.0
+                r, ab, terms = model.residual(s, lf, tangent)
+                if offset is not None:
+                    r = r - (1.0 - lam_t) * offset
+                fext = lf * model.dead.reshape(-1)
                 for t in terms:
                     fext = fext + t.force.reshape(-1)
                 return r, ab, scaled_norm(fext, length)
@@ -244,6 +310,13 @@ def solve_static(
     finally:
         if bar is not None:
             bar.close()
+    diagnostics: dict = {}
+    if status is Status.CONVERGED and settings.stability_check:
+        check = tangent_stability(model, state, 1.0)
+        diagnostics["stability"] = check
+        if not check.stable:
+            status = Status.UNSTABLE
+            message = unstable_message(check)
     wall = time.perf_counter() - t0
     if not store_increments and lams[-1] != lam:
         xs.append(state.positions.copy())
@@ -258,7 +331,8 @@ def solve_static(
         message=message,
         history=history,
         wall_time=wall,
+        diagnostics=diagnostics,
     )
-    if status is not Status.CONVERGED and raise_on_failure:
+    if status not in (Status.CONVERGED, Status.UNSTABLE) and raise_on_failure:
         raise SolverError(message)
     return sol

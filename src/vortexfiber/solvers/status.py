@@ -9,9 +9,15 @@ __all__ = ["IncrementRecord", "Status"]
 
 
 class Status(enum.Enum):
-    """Outcome of a solve."""
+    """Outcome of a solve.
+
+    ``UNSTABLE``: Newton converged, but the equilibrium found is unstable (the tangent has a
+    negative eigenvalue, :func:`vortexfiber.solvers.stability.tangent_stability`); a rod above
+    a buckling load, for example, stays on the straight branch that it will not take.
+    """
 
     CONVERGED = "converged"
+    UNSTABLE = "unstable"
     FAILED = "failed"
     MAX_INCREMENTS = "max_increments"
 
