@@ -38,3 +38,32 @@ def dense_tangent(model, state: RodState, load_factor: float = 1.0) -> np.ndarra
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+def relative_tolerance(model, newton=None) -> float:
+    """The relative residual a converged Newton solve of ``model`` guarantees, whatever the
+    machine: the solver's own criterion (:func:`vortexfiber.solvers.newton.newton`), the
+    tolerance or the round-off floor (256 eps times the largest stiffness) over the force
+    scale, times 100 when it stops on a vanishing step."""
+    import vortexfiber as vf
+    from vortexfiber.solvers.newton import scaled_norm, solve_scales
+
+    newton = newton or vf.NewtonSettings()
+    scales = solve_scales(model)
+    ref = max(scaled_norm(model.dead.reshape(-1), scales.length), scales.base_force)
+    return 100 * max(newton.tolerance, scales.floor / ref)
+
+
+def newton_correction(model, state: RodState, load_factor: float = 1.0) -> float:
+    """Largest node displacement (m) of one more Newton step from ``state``: how far a
+    converged state can be from the exact equilibrium near it, to first order.
+
+    Two converged solutions that are the same equilibrium agree to within the sum of their
+    corrections (plus round-off); a bound built from it holds however early or late the
+    last Newton step stopped on a given machine (round-off, BLAS threads, library versions).
+    """
+    from vortexfiber.solvers.linalg import solve_band
+
+    r, ab, _ = model.residual(state, load_factor, True)
+    d = solve_band(ab, -r)
+    return float(np.max(np.abs(d.reshape(-1, 6)[:, :3])))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests.conftest import newton_correction
 
 import vortexfiber as vf
 from vortexfiber.solvers.pseudo import PseudoTransientSettings, solve_pseudo_transient
@@ -12,11 +13,14 @@ from vortexfiber.validation.cases import MATTIASSON, cantilever
 
 def test_pseudo_transient_matches_mattiasson() -> None:
     model = cantilever(20).add_force(-1, [0.0, 10.0, 0.0])
-    direct = vf.solve_static(model).positions[-1]
+    stepped = vf.solve_static(model)
+    direct = stepped.positions[-1]
     sol = solve_pseudo_transient(model, settings=PseudoTransientSettings(initial_motion=0.05))
     assert sol.converged
-    # the final state is a true static equilibrium: same as load stepping
-    np.testing.assert_allclose(sol.positions[-1], direct, atol=1e-6)  # both at round-off floor
+    # the final state is a true static equilibrium: same as load stepping, to within what
+    # both states' residuals allow (their next Newton corrections) plus round-off
+    bound = 2 * (newton_correction(model, sol.state) + newton_correction(model, stepped.state))
+    np.testing.assert_allclose(sol.positions[-1], direct, rtol=0, atol=bound + 1e-12)
     assert sol.positions[-1, -1, 1] == pytest.approx(MATTIASSON[10][0], rel=2e-3)
     # it marched in pseudo-time through more than one step
     assert len(sol.history) > 3

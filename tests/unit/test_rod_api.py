@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg
+from tests.conftest import newton_correction
 from threadpoolctl import threadpool_info
 
 import vortexfiber as vf
@@ -17,6 +18,12 @@ from vortexfiber.solvers import modes as modes_module
 from vortexfiber.solvers.dynamic import DynamicSettings, solve_dynamic
 from vortexfiber.solvers.modes import natural_modes
 from vortexfiber.validation.cases import MATTIASSON, cantilever
+
+
+def _correction(sol: vf.StaticSolution) -> float:
+    """The next Newton step's size from a solution (tests/conftest.py): two converged states
+    of one equilibrium agree to within the sum of theirs, on any machine."""
+    return newton_correction(sol.model, sol.state)
 
 
 def _tip_force_model(load: float, n: int = 20) -> vf.Model:
@@ -30,7 +37,8 @@ def test_continuation_from_a_solution_matches_a_direct_solve_in_fewer_iterations
     direct = vf.solve_static(_tip_force_model(4.0), increments=4)
     cont = vf.solve_static(_tip_force_model(4.0), initial=low.state)
     assert cont.converged and direct.converged
-    np.testing.assert_allclose(cont.positions[-1], direct.positions[-1], rtol=0, atol=1e-9)
+    bound = 2 * (_correction(cont) + _correction(direct)) + 1e-12
+    np.testing.assert_allclose(cont.positions[-1], direct.positions[-1], rtol=0, atol=bound)
     # the published tip deflection (Mattiasson 1981, Table 1) on 20 elements
     v_ref, u_ref, _ = MATTIASSON[4]
     tip = cont.positions[-1, -1]
@@ -45,7 +53,11 @@ def test_continuation_from_a_solution_matches_a_direct_solve_in_fewer_iterations
     half = vf.solve_static(_tip_force_model(4.0), initial=low.state, increments=2)
     mid = vf.solve_static(_tip_force_model(3.5), increments=3)
     assert half.load_factors.tolist() == [0.0, 0.5, 1.0]
-    np.testing.assert_allclose(half.positions[1], mid.positions[-1], rtol=0, atol=1e-8)
+    from vortexfiber.rod.mesh import RodState
+
+    halfway = RodState(half.positions[1], half.quaternions[1])
+    bound = 2 * (newton_correction(mid.model, halfway) + _correction(mid)) + 1e-12
+    np.testing.assert_allclose(half.positions[1], mid.positions[-1], rtol=0, atol=bound)
 
 
 def test_continuation_keeps_prescribed_values() -> None:
@@ -61,14 +73,16 @@ def test_continuation_keeps_prescribed_values() -> None:
     ref_tip = np.array([1.0, 0.0, 0.0])
     for x in again.positions:
         np.testing.assert_allclose(x[-1], ref_tip + pull, atol=1e-14)
-    np.testing.assert_allclose(again.positions[-1], first.positions[-1], atol=1e-9)
+    bound = 2 * (_correction(again) + _correction(first)) + 1e-12
+    np.testing.assert_allclose(again.positions[-1], first.positions[-1], rtol=0, atol=bound)
     assert again.iterations <= 1  # already an equilibrium
     # a larger pull, continued from the first: the prescribed value moves 0.3 -> 0.4 m
     more = np.array([0.0, 0.4, 0.0])
     cont = vf.solve_static(model(more), initial=first.state)
     direct = vf.solve_static(model(more), increments=2)
     np.testing.assert_allclose(cont.positions[-1, -1], ref_tip + more, atol=1e-14)
-    np.testing.assert_allclose(cont.positions[-1], direct.positions[-1], atol=1e-9)
+    bound = 2 * (_correction(cont) + _correction(direct)) + 1e-12
+    np.testing.assert_allclose(cont.positions[-1], direct.positions[-1], rtol=0, atol=bound)
 
 
 def _pinned_column(n: int, load: float) -> tuple[vf.Model, float]:

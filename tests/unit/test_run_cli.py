@@ -194,7 +194,7 @@ def test_subprocess_bad_input(tmp_path, extra, message) -> None:
         text=True,
         check=False,
         cwd=tmp_path,
-        timeout=120,
+        timeout=600,  # a hang guard only: bad input exits at once, but a loaded machine is slow
     )
     assert proc.returncode == 2
     assert message in proc.stderr

@@ -6,23 +6,28 @@ import math
 
 import numpy as np
 import pytest
+from tests.conftest import newton_correction, relative_tolerance
 
 import vortexfiber as vf
 from vortexfiber.validation.cases import MATTIASSON, cantilever
 
 
-def _solve(increments: int, growth: float = 1.0) -> np.ndarray:
+def _solve(increments: int, growth: float = 1.0) -> tuple[np.ndarray, float]:
+    """Final positions and their Newton correction (see tests/conftest.py)."""
     model = cantilever(20).add_force(-1, [0.0, 5.0, 0.0]).add_moment(-1, [0.0, 0.0, -1.0])
     settings = vf.StaticSettings(increments=increments, growth=growth)
     sol = vf.solve_static(model, settings=settings)
     assert sol.increments >= increments
-    return sol.positions[-1]
+    return sol.positions[-1], newton_correction(model, sol.state)
 
 
 def test_path_independence() -> None:
-    one, five, twenty = _solve(1), _solve(5), _solve(20)
-    assert np.max(np.abs(one - five)) < 1e-8
-    assert np.max(np.abs(one - twenty)) < 1e-8
+    """The same equilibrium in 1, 5 or 20 increments: the positions agree to within what
+    the solutions' own residuals allow (their next Newton corrections, about 1e-11 m here)
+    plus round-off, not to a bound that a late last Newton step could miss."""
+    (one, d1), (five, d5), (twenty, d20) = _solve(1), _solve(5), _solve(20)
+    assert np.max(np.abs(one - five)) <= 2 * (d1 + d5) + 1e-12
+    assert np.max(np.abs(one - twenty)) <= 2 * (d1 + d20) + 1e-12
 
 
 def test_stores_every_increment_and_history() -> None:
@@ -31,7 +36,9 @@ def test_stores_every_increment_and_history() -> None:
     np.testing.assert_allclose(sol.load_factors, [0, 0.25, 0.5, 0.75, 1.0])
     assert sol.positions.shape == (5, 11, 3)
     assert all(h.converged for h in sol.history)
-    assert all(h.residuals[-1] < 1e-6 for h in sol.history)  # round-off floor of EA = 1e7
+    # each increment stopped by the solver's criterion (tolerance or round-off floor of
+    # EA = 1e7, from the problem's stiffness and load, not from this machine)
+    assert all(h.residuals[-1] <= relative_tolerance(model) for h in sol.history)
     assert sol.status is vf.Status.CONVERGED
     assert "converged" in sol.summary()
 

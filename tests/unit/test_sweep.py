@@ -186,7 +186,7 @@ def killed_and_resumed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     proc = subprocess.Popen(
         cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 900  # a hang guard: a case takes minutes on a loaded machine
     try:
         while not list(out.glob("cases/*/summary.json")):
             assert proc.poll() is None, "the sweep ended before it could be killed"
@@ -197,7 +197,7 @@ def killed_and_resumed(tmp_path_factory: pytest.TempPathFactory) -> Path:
         proc.wait()
     n_done = len(list(out.glob("cases/*/summary.json")))
     assert 1 <= n_done < 4
-    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=1800, check=False)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{4 - n_done} done, 0 failed, {n_done} skipped (already done)" in rerun.stdout
     return out

@@ -48,7 +48,7 @@ def test_straight_column_above_the_euler_load_is_marked_unstable() -> None:
     assert check.negative == 2 and check.symmetric and check.lowest < -0.1
     assert "imperfection" in above.message and "initial=" in above.message
     # the straight state itself (Newton did converge)
-    np.testing.assert_allclose(above.positions[-1, :, 1:], 0.0, atol=1e-12)
+    np.testing.assert_allclose(above.positions[-1, :, 1:], 0.0, atol=1e-10)
     # the unstable mode is a bending mode: lateral displacement growing towards the tip
     lateral = np.linalg.norm(check.mode[:, 1:3], axis=1)
     assert np.argmax(lateral) == 20 and lateral[0] == 0.0

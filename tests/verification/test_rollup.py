@@ -9,19 +9,36 @@ import numpy as np
 import pytest
 
 import vortexfiber as vf
-from vortexfiber.solvers.newton import solve_scales
+from vortexfiber.rod.rotations import quat_exp, quat_mul
+from vortexfiber.solvers.newton import scaled_norm, solve_scales
 from vortexfiber.validation.cases import cantilever, rollup_tip
 
 
 @pytest.mark.parametrize("n", [5, 10, 20, 40])
 def test_full_circle_closes(n: int) -> None:
-    tip, _, nodes = rollup_tip(1, n)
-    # helicoidal elements are exact for constant curvature: round-off only
-    assert np.linalg.norm(tip) < 1e-4
-    assert np.linalg.norm(tip) < 1e-9
+    tip, model, nodes = rollup_tip(1, n)
     radius = 1 / (2 * math.pi)
+    # helicoidal elements are exact for constant curvature: the exact circle (nodes on it,
+    # frames turned by the arc angle) has a zero residual up to the evaluation's round-off,
+    # bounded by the solver's own floor (256 eps times the largest stiffness)
+    angle = np.linspace(0.0, 2 * math.pi, n + 1)
+    circle = np.column_stack(
+        [radius * np.sin(angle), radius * (1 - np.cos(angle)), np.zeros(n + 1)]
+    )
+    ref = model.rod.reference_quaternions
+    frames = np.array(
+        [quat_mul(quat_exp(np.array([0.0, 0.0, a])), ref[i]) for i, a in enumerate(angle)]
+    )
+    r, _, _ = model.residual(vf.RodState(circle, frames), 1.0, False)
+    assert scaled_norm(r, 1.0) <= solve_scales(model).floor
+    # so the solve closes the circle to within what its tolerance allows: a residual moment
+    # of tolerance * M moves the tip by about tolerance * M L^2 / EI (L = EI = 1, M = 2 pi),
+    # far below the discretisation error a non-exact element would have (h^2 ~ 1e-3)
+    bound = 10 * vf.NewtonSettings().tolerance * 2 * math.pi
+    assert np.linalg.norm(tip) < bound
     dist = np.linalg.norm(nodes - [0.0, radius, 0.0], axis=1)
-    assert np.max(np.abs(dist - radius)) < 1e-9
+    assert np.max(np.abs(dist - radius)) < bound
+    np.testing.assert_allclose(nodes, circle, rtol=0, atol=bound)
 
 
 def test_two_loops() -> None:
