@@ -45,9 +45,8 @@ from vortexfiber.rod.section import Section
 from vortexfiber.solvers.dynamic import DynamicSolution
 from vortexfiber.solvers.newton import NewtonSettings
 from vortexfiber.solvers.pseudo import PseudoTransientSettings, solve_pseudo_transient
-from vortexfiber.solvers.stability import tangent_stability, unstable_message
+from vortexfiber.solvers.stability import check_stability
 from vortexfiber.solvers.static import StaticSettings, StaticSolution, solve_static
-from vortexfiber.solvers.status import Status
 from vortexfiber.solvers.whirl import solve_whirl
 
 __all__ = [
@@ -431,11 +430,12 @@ def _solve_once(p: ScenarioProblem, initial: RodState, omega0: float | None, pro
             initial=initial,
             settings=pseudo,
             progress=progress,
+            stability_check=False,  # once, at the end of solve_scenario
         )
         return sol, float(sol.diagnostics["omega"])
     if s.continuation == "pseudo-transient":
         return solve_pseudo_transient(
-            p.model, initial=initial, settings=pseudo, progress=progress
+            p.model, initial=initial, settings=pseudo, progress=progress, stability_check=False
         ), None
     settings = StaticSettings(
         increments=s.increments,
@@ -489,12 +489,8 @@ def solve_scenario(
             f"{sol.message}; penalty stiffness raised {rounds - 1} time(s) to meet the "
             f"penetration bound, {len(sol.history)} pseudo-time steps in all"
         )
-    if stability_check and sol.status is Status.CONVERGED:
-        check = tangent_stability(p.model, sol.state, 1.0)
-        sol.diagnostics["stability"] = check
-        if not check.stable:
-            sol.status = Status.UNSTABLE
-            sol.message = f"{sol.message}; {unstable_message(check)}"
+    if stability_check:
+        check_stability(sol)
     sol.wall_time = time.perf_counter() - t0  # the whole solve, all penalty rounds
     steps = _output_steps(len(sol.positions), 200)
     rod = p.model.rod

@@ -11,6 +11,7 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 import vortexfiber as vf
+from vortexfiber.solvers.pseudo import solve_pseudo_transient
 from vortexfiber.solvers.stability import critical_load_factors
 from vortexfiber.validation.cases import cantilever
 
@@ -111,3 +112,16 @@ def test_imperfection_then_continuation_reaches_the_elastica(ratio: float) -> No
         assert tip[0] == pytest.approx(x_tip, rel=4e-2 if n == 10 else 1e-2)
         errors.append(abs(tip[1] - delta) / delta)
     assert 3.5 < errors[0] / errors[1] < 4.5
+
+
+def test_pseudo_transient_solution_is_checked_too() -> None:
+    """The pseudo-transient march of the perfect column above P_cr stays straight (nothing
+    breaks the symmetry): checked like a load-stepping solution, marked unstable with the
+    same lowest eigenvalue; below P_cr it is converged."""
+    stepped = vf.solve_static(_column(20, 1.2 * P_CR))
+    sol = solve_pseudo_transient(_column(20, 1.2 * P_CR))
+    assert sol.status is vf.Status.UNSTABLE and "imperfection" in sol.message
+    assert sol.lowest_eigenvalue == pytest.approx(stepped.lowest_eigenvalue, rel=1e-6)
+    assert solve_pseudo_transient(_column(20, 0.8 * P_CR)).status is vf.Status.CONVERGED
+    off = solve_pseudo_transient(_column(20, 1.2 * P_CR), stability_check=False)
+    assert off.status is vf.Status.CONVERGED and "stability" not in off.diagnostics

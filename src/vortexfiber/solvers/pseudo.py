@@ -28,6 +28,7 @@ from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import jl_inv_coefficient, quat_conj, quat_log, quat_mul
 from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
+from vortexfiber.solvers.stability import check_stability
 from vortexfiber.solvers.static import StaticSolution
 from vortexfiber.solvers.status import IncrementRecord, Status
 
@@ -156,8 +157,13 @@ def solve_pseudo_transient(
     initial: RodState | None = None,
     progress: bool = False,
     raise_on_failure: bool = True,
+    stability_check: bool = True,
 ) -> StaticSolution:
-    """Static equilibrium of ``model`` at load factor 1 by pseudo-transient continuation."""
+    """Static equilibrium of ``model`` at load factor 1 by pseudo-transient continuation.
+
+    ``stability_check``: check the converged equilibrium
+    (:func:`vortexfiber.solvers.stability.check_stability`; status ``unstable`` if it is not).
+    """
     settings = settings or PseudoTransientSettings()
     model.check()
     rod = model.rod
@@ -288,6 +294,8 @@ def solve_pseudo_transient(
         wall_time=time.perf_counter() - t0,
         diagnostics={"pseudo_time": np.array(taus), "initial_damping": c0},
     )
+    if stability_check:
+        check_stability(sol)  # the status becomes "unstable" for an unstable equilibrium
     if status is not Status.CONVERGED and raise_on_failure:
         raise SolverError(message)
     return sol

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -47,7 +48,7 @@ from vortexfiber.rod.assembly import BAND, DIAG, banded_to_dense
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.solvers.linalg import small_dense_blas
 
-__all__ = ["StabilityCheck", "critical_load_factors", "tangent_stability"]
+__all__ = ["StabilityCheck", "check_stability", "critical_load_factors", "tangent_stability"]
 
 #: eigenvalues of the scaled tangent above ``-STABILITY_TOLERANCE`` count as non-negative. A
 #: judgement: the lowest bending eigenvalue of an unloaded cantilever is 2.1 in these units and
@@ -225,6 +226,25 @@ def unstable_message(check: StabilityCheck) -> str:
         "StabilityCheck.mode), solve, then remove it and continue with "
         "solve_static(model, initial=solution.state); see docs/rod-model.md, 'Stability'"
     )
+
+
+def check_stability(solution: Any, load_factor: float = 1.0) -> None:
+    """Check a converged static solution in place (a :class:`StaticSolution`): its
+    ``diagnostics["stability"]`` gets the :class:`StabilityCheck` of the final state, and an
+    unstable equilibrium the status ``unstable`` and :func:`unstable_message`. Solutions that
+    did not converge are left as they are."""
+    from vortexfiber.solvers.status import Status
+
+    if solution.status is not Status.CONVERGED:
+        return
+    check = tangent_stability(solution.model, solution.state, load_factor)
+    solution.diagnostics["stability"] = check
+    if not check.stable:
+        solution.status = Status.UNSTABLE
+        message = unstable_message(check)
+        solution.message = (
+            message if solution.message == "converged" else (f"{solution.message}; {message}")
+        )
 
 
 def critical_load_factors(model: Model, n_modes: int = 3) -> np.ndarray:

@@ -30,7 +30,7 @@ from vortexfiber.problem import Model
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import quat_conj, quat_exp, quat_log, quat_mul
 from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
-from vortexfiber.solvers.stability import tangent_stability, unstable_message
+from vortexfiber.solvers.stability import check_stability
 from vortexfiber.solvers.status import IncrementRecord, Status
 
 __all__ = ["StaticSettings", "StaticSolution", "solve_static"]
@@ -310,13 +310,6 @@ def solve_static(
     finally:
         if bar is not None:
             bar.close()
-    diagnostics: dict = {}
-    if status is Status.CONVERGED and settings.stability_check:
-        check = tangent_stability(model, state, 1.0)
-        diagnostics["stability"] = check
-        if not check.stable:
-            status = Status.UNSTABLE
-            message = unstable_message(check)
     wall = time.perf_counter() - t0
     if not store_increments and lams[-1] != lam:
         xs.append(state.positions.copy())
@@ -331,8 +324,10 @@ def solve_static(
         message=message,
         history=history,
         wall_time=wall,
-        diagnostics=diagnostics,
     )
-    if status not in (Status.CONVERGED, Status.UNSTABLE) and raise_on_failure:
+    if settings.stability_check:
+        check_stability(sol)
+        sol.wall_time = time.perf_counter() - t0
+    if sol.status not in (Status.CONVERGED, Status.UNSTABLE) and raise_on_failure:
         raise SolverError(message)
     return sol

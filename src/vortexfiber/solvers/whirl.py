@@ -45,6 +45,7 @@ from vortexfiber.solvers.pseudo import (
     next_damping,
     stall_message,
 )
+from vortexfiber.solvers.stability import check_stability
 from vortexfiber.solvers.static import StaticSolution
 from vortexfiber.solvers.status import IncrementRecord, Status
 
@@ -181,13 +182,15 @@ def solve_whirl(
     settings: PseudoTransientSettings | None = None,
     progress: bool = False,
     raise_on_failure: bool = True,
+    stability_check: bool = True,
 ) -> StaticSolution:
     """Steady whirling equilibrium of a fibre held at ``head`` (see the module docstring).
 
     ``model`` must contain ``drag`` (and ``centrifugal``, if given) among its loads, and the
     head node must be clamped. Returns a :class:`StaticSolution` whose ``diagnostics`` hold
     ``omega`` (rad/s) and its history. ``initial`` is the start state (default: the
-    reference configuration).
+    reference configuration). ``stability_check``: check the converged whirl at its rate
+    (:func:`vortexfiber.solvers.stability.check_stability`; status ``unstable`` if it is not).
     """
     settings = settings or PseudoTransientSettings()
     model.check()
@@ -332,6 +335,8 @@ def solve_whirl(
         wall_time=time.perf_counter() - t0,
         diagnostics={"omega": omega, "omega_history": np.array(oms), "initial_damping": c0},
     )
+    if stability_check:
+        check_stability(sol)  # the status becomes "unstable" for an unstable equilibrium
     if status is not Status.CONVERGED and raise_on_failure:
         raise SolverError(message)
     return sol
