@@ -55,7 +55,8 @@ def test_default_whirl_is_a_stable_equilibrium(runs) -> None:
     check = run.solution.diagnostics["stability"]
     assert run.solution.status is Status.CONVERGED and check.stable and check.negative == 0
     print("default scenario:", check.summary(), check.eigenvalues)
-    assert abs(check.lowest) < 1e-5
+    # zero up to what the state's residual resolves (StabilityCheck.tolerance)
+    assert abs(check.lowest) <= check.tolerance < 0.1
     assert np.sort(np.abs(check.eigenvalues))[1] > 0.1
     x = run.solution.positions[-1]
     turn = np.cross([0.0, 0.0, 1.0], x)

@@ -53,8 +53,7 @@ __all__ = ["StabilityCheck", "check_stability", "critical_load_factors", "tangen
 #: eigenvalues of the scaled tangent above ``-STABILITY_TOLERANCE`` count as non-negative. A
 #: judgement: the lowest bending eigenvalue of an unloaded cantilever is 2.1 in these units and
 #: falls by about 2 per unit of P/P_cr, so 1e-4 misses only loads within 5e-5 of a critical
-#: one; a neutral mode (a symmetry, eigenvalue zero) comes out at 1e-7 from the Newton
-#: tolerance and round-off (the default fibre: 8e-8), far inside it.
+#: one. The tolerance is raised to the residual's resolution (see :func:`tangent_stability`).
 STABILITY_TOLERANCE = 1e-4
 
 
@@ -74,7 +73,9 @@ class StabilityCheck:
         unstable: their sign depends on the metric (for ``C dq/dt + K q = 0`` on the damping
         ``C``), and with masses the question is flutter, a dynamic one (natural_modes,
         solve_dynamic).
-    stable : no negative real eigenvalue (divergence stability).
+    stable : no negative real eigenvalue (divergence stability): none below ``-tolerance``.
+    tolerance : the threshold used, the larger of the one asked for and the residual's
+        resolution (see :func:`tangent_stability`).
     symmetric : whether the tangent was symmetric (to 1e-10 relative).
     mode : (n, 6) eigenvector of ``lowest`` in physical DOFs (m and rad, max-norm 1; real part).
     wall_time : seconds spent.
@@ -85,6 +86,7 @@ class StabilityCheck:
     negative: int
     oscillatory: int
     stable: bool
+    tolerance: float
     symmetric: bool
     mode: np.ndarray
     wall_time: float
@@ -96,7 +98,10 @@ class StabilityCheck:
             word += ", not among those nearest zero"
         if self.oscillatory:
             word += f"; {self.oscillatory} complex with negative real part"
-        return f"{word}: lowest eigenvalue {self.lowest:.4g} of the scaled {kind} tangent"
+        return (
+            f"{word}: lowest eigenvalue {self.lowest:.4g} of the scaled {kind} tangent "
+            f"(resolution {self.tolerance:.2g})"
+        )
 
 
 def _metric(model: Model) -> np.ndarray:
@@ -142,13 +147,26 @@ def tangent_stability(
     count: int = 4,
     tolerance: float = STABILITY_TOLERANCE,
 ) -> StabilityCheck:
-    """Stability of ``state`` as an equilibrium of ``model`` (see the module docstring)."""
+    """Stability of ``state`` as an equilibrium of ``model`` (see the module docstring).
+
+    The tolerance is at least the **residual's resolution** ``|W^-1/2 r| / |W^1/2 t|``, with
+    ``t`` one radian of rotation at every node: a converged state is an equilibrium only up
+    to its residual ``r``, and along a symmetry of the problem (a neutral mode, eigenvalue
+    zero at the exact equilibrium: the fibre turned about the spindle axis) the tangent
+    gives ``K t = omega x r``, an eigenvalue of that size and either sign. The default fibre
+    on 100 elements, converged to the scenario's tolerance 1e-8, has its neutral eigenvalue
+    at -8.9e-4 with a resolution of 0.045; on 400 elements 8.4e-8 and 5e-5.
+    """
     t0 = time.perf_counter()
-    _, ab, _ = model.residual(state, load_factor, True)
+    r, ab, _ = model.residual(state, load_factor, True)
     assert ab is not None
     free = ~model.fixed_mask()
     idx = np.flatnonzero(free)
-    s = 1.0 / np.sqrt(_metric(model)[idx])
+    metric = _metric(model)
+    s = 1.0 / np.sqrt(metric[idx])
+    turn = float(np.sqrt(np.sum(metric.reshape(-1, 6)[:, 3:])))
+    resolution = float(np.linalg.norm(r[idx] * s)) / turn
+    tolerance = max(tolerance, resolution)
     k = _band_to_sparse(ab)[idx][:, idx]
     d = scipy.sparse.diags(s)
     kt = (d @ k @ d).tocsc()
@@ -206,6 +224,7 @@ def tangent_stability(
         negative=negative,
         oscillatory=oscillatory,
         stable=negative == 0,
+        tolerance=tolerance,
         symmetric=symmetric,
         mode=mode.reshape(-1, 6),
         wall_time=time.perf_counter() - t0,
