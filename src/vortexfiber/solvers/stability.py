@@ -195,12 +195,20 @@ def tangent_stability(
             sign = np.prod(np.sign(diag_u)) * _parity(lu.perm_r) * _parity(lu.perm_c)
             det_negative = bool(sign < 0)
         op = scipy.sparse.linalg.LinearOperator(kt.shape, matvec=lu.solve, dtype=float)
-        kk = max(1, min(count, nf - 2))
+        kk = min(count, nf - 2)
         v0 = np.ones(nf)  # a fixed start vector: the same eigenvalues on every run
-        if symmetric:
-            vals, vecs = scipy.sparse.linalg.eigsh(kt, k=kk, sigma=0.0, OPinv=op, v0=v0)
-        else:
-            vals, vecs = scipy.sparse.linalg.eigs(kt, k=kk, sigma=0.0, OPinv=op, v0=v0)
+        try:
+            if kk < 1 or nf <= 24:
+                raise scipy.sparse.linalg.ArpackNoConvergence("small", np.empty(0), None)
+            if symmetric:
+                vals, vecs = scipy.sparse.linalg.eigsh(kt, k=kk, sigma=0.0, OPinv=op, v0=v0)
+            else:
+                vals, vecs = scipy.sparse.linalg.eigs(kt, k=kk, sigma=0.0, OPinv=op, v0=v0)
+        except scipy.sparse.linalg.ArpackNoConvergence:
+            # a tiny model, or ARPACK without convergence: all eigenvalues densely (QZ)
+            vals, vecs = scipy.linalg.eig(kt.toarray())
+            near = np.argsort(np.abs(vals))[: max(1, min(count, nf))]
+            vals, vecs = vals[near], vecs[:, near]
     order = np.argsort(vals.real)
     vals, vecs = vals[order], vecs[:, order]
     real = np.abs(vals.imag) <= 1e-8 * np.maximum(1.0, np.abs(vals))
