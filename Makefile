@@ -21,7 +21,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install -q --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install -q -e '.[test]'
+	$(BIN)/python -m pip install -q -e '.[test,dev]'
 	@touch $(STAMP)
 
 run: $(STAMP)
@@ -59,7 +59,7 @@ validate: $(STAMP)
 	$(BIN)/vortexfiber validate
 
 bench: $(STAMP)
-	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	$(BIN)/python -m pip install -q -e '.[test,dev,bench]'
 	$(BIN)/python benchmarks/bench_statics.py
 	$(BIN)/python benchmarks/bench_dynamics.py
 

@@ -1,7 +1,10 @@
 """Command line: ``vortexfiber run``, ``sweep``, ``report``, ``presets`` and ``validate``.
 
 Errors that a user can cause print one message and exit with code 2 (bad input) or 1 (a solve
-that failed); no traceback.
+that failed); no traceback. ``sweep`` exits 0 (all done), 1 (some case failed), 3 (some case
+pending) or 130 (interrupted). ``--quiet`` / ``-v, --verbose`` (before or after the command):
+warnings only / debug messages too; progress goes to a tqdm bar on a terminal, to time-stamped
+log lines otherwise (:mod:`vortexfiber.progress`).
 
 ::
 
@@ -26,6 +29,12 @@ from pathlib import Path
 
 from vortexfiber import __version__
 from vortexfiber.errors import VortexfiberError
+from vortexfiber.progress import (
+    add_logging_flags,
+    configure_logging,
+    reset_logging,
+    verbosity_of,
+)
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -89,8 +98,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = load_preset(name)
         if overrides:
             scenario = apply_overrides(scenario, overrides)
-    # The bar only on a terminal: in a log file tqdm's carriage returns are noise.
-    progress = not args.quiet and sys.stderr.isatty()
+    # A bar on a terminal, plain log lines otherwise (vortexfiber.progress).
+    progress = not args.quiet
     outputs = run(scenario, args.out, progress=progress, echo=None if args.quiet else print)
     if args.quiet:
         print(f"{outputs.run.solution.status}: {len(outputs.files)} files in {outputs.folder}")
@@ -99,24 +108,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from vortexfiber.errors import InputError
-    from vortexfiber.sweep import load_sweep, run_sweep
+    from vortexfiber.sweep import SweepInterrupted, load_sweep, run_sweep
 
     if args.workers is not None and args.dask not in (None, "local"):
         raise InputError("--workers applies to the local pool or --dask local, not a scheduler")
     spec = load_sweep(args.sweep)
     out = args.out if args.out is not None else "out-sweep"
-    result = run_sweep(
-        spec,
-        out,
-        workers=args.workers,
-        dask=args.dask,
-        retry_failed=args.retry_failed,
-        progress=None,
-        plots=not args.no_plots,
-        echo=print,
-    )
+    try:
+        result = run_sweep(
+            spec,
+            out,
+            workers=args.workers,
+            dask=args.dask,
+            retry_failed=args.retry_failed,
+            progress=None,
+            plots=not args.no_plots,
+            echo=print,
+        )
+    except SweepInterrupted as exc:
+        print(f"vortexfiber: {exc}", file=sys.stderr)
+        return exc.exit_code
     print(f"index: {result.index}; dataset: {result.dataset}; {len(result.plots)} plots")
-    return 1 if result.outcome.failed else 0
+    # 0 all done, 1 some case failed, 3 some case pending (README, "Parameter studies")
+    return result.exit_code
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -150,6 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Free-end fibres as elastic thin rods in jet vortex spinning airflow.",
     )
     p.add_argument("--version", action="version", version=f"vortexfiber {__version__}")
+    add_logging_flags(p)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     v = sub.add_parser("validate", help="run the published benchmark cases and print a table")
     v.add_argument("case", nargs="*", help="cases to run (default: all)")
@@ -260,6 +275,8 @@ def build_parser() -> argparse.ArgumentParser:
     from vortexfiber.cfd.cli import add_commands
 
     add_commands(sub)  # flow import, cfd build, cfd run
+    for command in sub.choices.values():
+        add_logging_flags(command, top=False)  # also after the command: sweep X --quiet
     return p
 
 
@@ -269,6 +286,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    configure_logging(verbosity_of(args))
     try:
         return int(args.func(args))
     except VortexfiberError as exc:
@@ -277,6 +295,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vortexfiber: interrupted", file=sys.stderr)
         return 130
+    finally:
+        reset_logging()
 
 
 if __name__ == "__main__":

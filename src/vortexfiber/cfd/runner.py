@@ -272,9 +272,9 @@ def run_case(
 
     bar = None
     if progress:
-        from tqdm import tqdm
+        from vortexfiber.progress import progress_bar
 
-        bar = tqdm(total=n_iter, desc="simpleFoam", unit="it", leave=True)
+        bar = progress_bar("simpleFoam", n_iter, "iterations", leave=True)
     latest: dict[str, float] = {}
 
     def on_line(line: str) -> None:

@@ -614,7 +614,8 @@ def solve_dynamic(
         ``stop(t, state, velocities)`` after each stored state; a string ends the run there
         (converged, with that message).
     progress : bool
-        A progress bar of the simulated time (tqdm, on stderr).
+        The progress of the simulated time (:mod:`vortexfiber.progress`: a tqdm bar on a
+        terminal, log lines otherwise).
 
     Raises
     ------
@@ -682,11 +683,12 @@ def solve_dynamic(
     status = Status.CONVERGED
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from vortexfiber.progress import progress_bar
 
-        bar = tqdm(
-            total=round(s.t_end * 1e3, 6),
-            desc=f"{integ.name}: simulated time",
+        bar = progress_bar(
+            f"{integ.name}: simulated time",
+            round(s.t_end * 1e3, 6),
+            "ms",
             bar_format="{desc} {n:.3f}/{total:.3f} ms |{bar}| {percentage:3.0f}% "
             "[{elapsed}<{remaining}]",
         )

@@ -189,9 +189,9 @@ def solve_pseudo_transient(
     status, message = Status.FAILED, ""
     bar = None
     if progress:
-        from tqdm import tqdm
+        from vortexfiber.progress import progress_bar
 
-        bar = tqdm(desc="pseudo-time steps", unit="step", leave=False)
+        bar = progress_bar("pseudo-time steps", None, "steps", leave=False)
     last_res = res
     try:
         for k in range(settings.max_steps):

@@ -152,7 +152,7 @@ def solve_static(
     increments : shortcut for ``settings.increments``.
     settings : :class:`StaticSettings`.
     initial : start state (default: the reference configuration).
-    progress : show a progress bar of the load factor (tqdm).
+    progress : show the progress of the load factor (:mod:`vortexfiber.progress`).
     raise_on_failure : raise :class:`SolverError` when the load cannot be applied; otherwise
         return the solution with ``status`` FAILED and the last converged state.
     store_increments : keep every converged increment (else only the first and last).
@@ -178,9 +178,9 @@ def solve_static(
     history: list[IncrementRecord] = []
     bar = None
     if progress:
-        from tqdm import tqdm
+        from vortexfiber.progress import progress_bar
 
-        bar = tqdm(total=1.0, desc="load factor", unit="", bar_format="{l_bar}{bar}| {n:.3f}/1")
+        bar = progress_bar("load factor", 1.0, "", bar_format="{l_bar}{bar}| {n:.3f}/1")
     status = Status.CONVERGED
     message = "converged"
     try:

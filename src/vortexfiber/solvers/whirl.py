@@ -221,10 +221,10 @@ def solve_whirl(
     last_res = np.inf
     bar = None
     if progress:
-        from tqdm import tqdm
+        from vortexfiber.progress import progress_bar
 
         # the step count is open-ended (it ends when the residual is met): count, rate, residual
-        bar = tqdm(desc="steady whirl, pseudo-time steps", unit="step", leave=False)
+        bar = progress_bar("steady whirl, pseudo-time steps", None, "steps", leave=False)
     newton_it = settings.newton.max_iterations
     try:
         for k in range(settings.max_steps):

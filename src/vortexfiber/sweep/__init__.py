@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +28,9 @@ from vortexfiber.sweep.execute import (
     Backend,
     DaskBackend,
     PoolBackend,
+    SweepInterrupted,
     SweepOutcome,
+    check_dask_address,
     run_case,
     run_cases,
 )
@@ -39,6 +42,7 @@ __all__ = [
     "Case",
     "DaskBackend",
     "PoolBackend",
+    "SweepInterrupted",
     "SweepOutcome",
     "SweepResult",
     "SweepSpec",
@@ -72,6 +76,16 @@ class SweepResult:
     index: Path
     dataset: Path
     plots: list[Path]
+
+    @property
+    def exit_code(self) -> int:
+        """The command line's exit code for the index: 0 every case done, 1 some case failed
+        (now or before), 3 none failed but some not finished ("pending": run by another
+        process at the same time, or not reached)."""
+        statuses = {r["status"] for r in self.rows}
+        if "failed" in statuses:
+            return 1
+        return 3 if "pending" in statuses else 0
 
 
 def _manifest(spec: SweepSpec, cases: list[Case]) -> dict[str, Any]:
@@ -117,7 +131,9 @@ def run_sweep(
     retry_failed : bool
         Run cases with an ``error.json`` again.
     progress : bool or None
-        Progress bar on stderr (None: only on a terminal).
+        False: no progress display. Otherwise a bar on a terminal, or log lines (logger
+        ``vortexfiber.progress``, per case and at a steady interval) when stderr is not one
+        and logging is configured (:mod:`vortexfiber.progress`).
     plots : bool
         Write ``out/plots``.
     echo : callable or None
@@ -128,7 +144,13 @@ def run_sweep(
     ConfigError
         Any case that is not a valid scenario (before anything runs).
     InputError
-        ``out`` cannot be used, a bad worker count, a dask scheduler that cannot be reached.
+        ``out`` cannot be created or written, a bad worker count, dask not installed, a dask
+        scheduler address that is malformed or cannot be reached (all checked before
+        anything is written).
+    SweepInterrupted
+        SIGINT or SIGTERM stopped the pass: the queued cases were cancelled and the workers
+        ended; the finished cases are kept, the index is rebuilt (without plots) and is in the
+        exception's ``result``. Rerunning the same sweep runs the rest.
     """
     cases = expand(spec)
     out_dir = Path(out)
@@ -136,34 +158,52 @@ def run_sweep(
         raise InputError(f"output folder {out_dir} exists and is not a folder; choose another -o")
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be at least 1, got {workers}")
+    remote: Backend | None = None
+    if dask is not None:
+        check_dask_address(dask)
+        if dask != "local":
+            remote = DaskBackend(dask)  # connect now: a wrong address writes nothing
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create output folder {out_dir}: {exc.strerror}") from None
+        _prepare_out(out_dir)
+        from vortexfiber.results import atomic_output
 
-    from vortexfiber.results import atomic_output
+        with atomic_output(out_dir / "sweep.json") as tmp:
+            tmp.write_text(json.dumps(_manifest(spec, cases), indent=2) + "\n", encoding="utf-8")
+    except BaseException:
+        if remote is not None:
+            remote.close()
+        raise
 
-    with atomic_output(out_dir / "sweep.json") as tmp:
-        tmp.write_text(json.dumps(_manifest(spec, cases), indent=2) + "\n", encoding="utf-8")
+    used: list[Backend] = []
 
     def factory(n_todo: int) -> Backend:
-        if dask is not None:
-            return DaskBackend(dask, workers if workers is not None else None)
-        n = workers if workers is not None else (os.cpu_count() or 1)
-        return PoolBackend(max(1, min(n, n_todo)))
+        backend: Backend
+        if remote is not None:
+            backend = remote
+        elif dask is not None:
+            backend = DaskBackend(dask, workers if workers is not None else None)
+        else:
+            n = workers if workers is not None else (os.cpu_count() or 1)
+            backend = PoolBackend(max(1, min(n, n_todo)))
+        used.append(backend)
+        return backend
 
-    outcome = run_cases(cases, out_dir, factory, retry_failed=retry_failed, progress=progress)
+    try:
+        outcome = run_cases(cases, out_dir, factory, retry_failed=retry_failed, progress=progress)
+    finally:
+        if remote is not None and not used:
+            remote.close()  # nothing was left to run
     built = write_summary(
         out_dir,
         cases,
         spec.parameter_names,
         spec.mode,
-        plots=plots,
+        plots=plots and not outcome.interrupted,
         attrs={"sweep_base": spec.base_label, "sweep_mode": spec.mode},
     )
     if echo is not None:
         echo(outcome.line())
-    return SweepResult(
+    result = SweepResult(
         cases=cases,
         outcome=outcome,
         rows=built["rows"],
@@ -171,3 +211,30 @@ def run_sweep(
         dataset=built["dataset"],
         plots=built["plots"],
     )
+    if outcome.interrupted:
+        kept = len(outcome.done) + len(outcome.failed) + len(outcome.skipped)
+        exc = SweepInterrupted(
+            f"interrupted by {outcome.interrupted}: {kept} finished cases kept, "
+            f"{len(outcome.cancelled)} not run; run the same sweep again to resume"
+        )
+        exc.result = result
+        raise exc
+    return result
+
+
+def _prepare_out(out_dir: Path) -> None:
+    """Create ``out_dir`` and check that files can be written into it (InputError if not)."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(
+            f"cannot create output folder {out_dir}: {exc.strerror or exc}; choose another -o"
+        ) from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-test-", dir=out_dir)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(
+            f"cannot write into output folder {out_dir}: {exc.strerror or exc}; choose another -o"
+        ) from None

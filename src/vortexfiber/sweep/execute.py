@@ -4,24 +4,36 @@ The store is the output folder itself::
 
     OUT/cases/<case_id>/            what vortexfiber.run.run writes (result.nc, summary.json)
     OUT/cases/<case_id>/error.json  a failed case: its message (atomically written)
-    OUT/cases/<case_id>/.lock       held while a process runs the case (its pid and host)
+    OUT/cases/<case_id>/.lock       flock'ed while a process runs the case (its pid and host)
     OUT/index.csv, OUT/sweep.nc, OUT/plots/   rebuilt from the case folders at the end
 
 A case is done when its ``summary.json`` exists (``run`` writes it last, atomically), so a
 sweep killed at any moment loses at most the cases in flight, and a rerun runs only the rest.
-A lock file created with ``O_CREAT | O_EXCL`` keeps two processes (two sweeps over one folder)
-from running one case at once; a lock whose process is dead is taken over. The results do not
-depend on the backend, the worker count or the completion order: every case is solved alone
-(the solver is deterministic) and the tables are built from the case folders in case order.
+An exclusive ``flock`` on the case's lock file keeps two processes (two sweeps over one folder)
+from running one case at once; the kernel drops it when its holder dies, however it dies. The
+results do not depend on the backend, the worker count or the completion order: every case is
+solved alone (the solver is deterministic) and the tables are built from the case folders in
+case order.
+
+Interrupts: SIGINT (Ctrl-C) or SIGTERM to the main process cancels the queued cases, ends the
+workers (the cases in flight are abandoned and rerun by the next pass), keeps every finished
+case and raises :class:`SweepInterrupted`. Pool workers die with the main process (Linux
+``PR_SET_PDEATHSIG``), also when it is killed by SIGKILL.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import fcntl
 import json
+import logging
 import os
 import shutil
+import signal
 import socket
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -32,12 +44,15 @@ from typing import Any, Protocol
 
 from vortexfiber.config import Scenario
 from vortexfiber.errors import InputError, VortexfiberError
+from vortexfiber.progress import progress_bar
 from vortexfiber.sweep.spec import Case
 
 __all__ = [
     "Backend",
+    "CaseLock",
     "DaskBackend",
     "PoolBackend",
+    "SweepInterrupted",
     "SweepOutcome",
     "case_state",
     "run_case",
@@ -49,6 +64,32 @@ SUMMARY_NAME = "summary.json"
 ERROR_NAME = "error.json"
 LOCK_NAME = ".lock"
 
+log = logging.getLogger("vortexfiber.sweep")
+
+DASK_MISSING = (
+    "--dask needs the optional packages dask and distributed: pip install 'vortexfiber[dask]'"
+)
+
+
+class SweepInterrupted(VortexfiberError):
+    """SIGINT or SIGTERM stopped a sweep: finished cases kept, the others not run (exit 130).
+
+    ``result`` is the :class:`vortexfiber.sweep.SweepResult` of the pass (its index lists the
+    cases not run as "pending") when :func:`vortexfiber.sweep.run_sweep` raised it.
+    """
+
+    exit_code = 130
+    result: Any = None
+
+
+class _Interrupt(BaseException):
+    """Raised by the signal handler in the main thread; not an Exception, so no ``except
+    Exception`` on the way swallows it."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
 
 # --------------------------------------------------------------------------------------------
 # Backends
@@ -56,7 +97,8 @@ LOCK_NAME = ".lock"
 
 
 class Backend(Protocol):
-    """What the loop needs of an executor: submit a call, iterate the finished ones."""
+    """What the loop needs of an executor: submit a call, iterate the finished ones, and stop
+    everything at once on an interrupt (``terminate``)."""
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any: ...
 
@@ -64,21 +106,32 @@ class Backend(Protocol):
 
     def result(self, handle: Any) -> Any: ...
 
+    def terminate(self) -> None: ...
+
     def close(self) -> None: ...
 
 
 class PoolBackend:
-    """A local :class:`concurrent.futures.ProcessPoolExecutor` (default: one worker per CPU)."""
+    """A local :class:`concurrent.futures.ProcessPoolExecutor` (default: one worker per CPU).
+
+    Its workers die with the main process (:func:`_worker_init`); :meth:`terminate` cancels
+    the queued calls and ends the workers.
+    """
 
     def __init__(self, workers: int | None = None) -> None:
         n = (os.cpu_count() or 1) if workers is None else workers
         if n < 1:
             raise InputError(f"--workers must be at least 1, got {n}")
         self.workers = n
-        self._pool = ProcessPoolExecutor(max_workers=n)
+        self._pool = ProcessPoolExecutor(
+            max_workers=n, initializer=_worker_init, initargs=(os.getpid(),)
+        )
+        self._futures: list[Future[Any]] = []
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
-        return self._pool.submit(fn, *args)
+        fut = self._pool.submit(fn, *args)
+        self._futures.append(fut)
+        return fut
 
     def as_completed(self, handles: Iterable[Any]) -> Iterator[Any]:
         return _futures_as_completed(list(handles))
@@ -86,8 +139,49 @@ class PoolBackend:
     def result(self, handle: Any) -> Any:
         return handle.result()
 
+    def worker_pids(self) -> list[int]:
+        procs = getattr(self._pool, "_processes", None) or {}
+        return [p.pid for p in procs.values() if p.pid is not None]
+
+    def terminate(self) -> None:
+        for fut in self._futures:
+            fut.cancel()
+        # ProcessPoolExecutor has no public way to end running calls before Python 3.14
+        # (terminate_workers); its process table is the same in 3.11-3.14.
+        procs = list((getattr(self._pool, "_processes", None) or {}).values())
+        for p in procs:
+            with contextlib.suppress(OSError, ValueError, AttributeError):
+                p.terminate()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+                p.join(timeout=10.0)
+                if p.is_alive():
+                    p.kill()
+                    p.join(timeout=5.0)
+
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def check_dask_address(address: str) -> None:
+    """Raise InputError unless dask is installed and ``address`` is 'local' or parses as a
+    scheduler address (``tcp://host:port``); connects to nothing."""
+    try:
+        from distributed.comm.addressing import get_address_host_port, parse_address
+    except ImportError:
+        raise InputError(DASK_MISSING) from None
+    if address == "local":
+        return
+    try:
+        scheme, _ = parse_address(address)
+        if scheme in ("tcp", "tls", "ws", "wss", "ucx"):
+            get_address_host_port(address)
+    except (ValueError, TypeError) as exc:
+        raise InputError(
+            f"--dask {address!r} is not a scheduler address ({exc}); give "
+            "tcp://HOST:PORT or 'local'"
+        ) from None
 
 
 class DaskBackend:
@@ -99,13 +193,11 @@ class DaskBackend:
     """
 
     def __init__(self, address: str, workers: int | None = None) -> None:
-        try:
-            from distributed import Client, LocalCluster
-        except ImportError:
-            raise InputError(
-                "--dask needs the 'distributed' package (pip install distributed)"
-            ) from None
+        check_dask_address(address)
+        from distributed import Client, LocalCluster
+
         self._cluster = None
+        self._futures: list[Any] = []
         if address == "local":
             n = workers or os.cpu_count() or 1
             self._cluster = LocalCluster(
@@ -115,14 +207,16 @@ class DaskBackend:
         else:
             try:
                 self.client = Client(address, timeout="30s")
-            except OSError as exc:
+            except (OSError, ValueError, TypeError) as exc:
                 raise InputError(
                     f"cannot connect to the dask scheduler {address!r}: {exc}"
                 ) from None
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         # pure=False: a rerun of one case is a new task, never a cached result.
-        return self.client.submit(fn, *args, pure=False)
+        fut = self.client.submit(fn, *args, pure=False)
+        self._futures.append(fut)
+        return fut
 
     def as_completed(self, handles: Iterable[Any]) -> Iterator[Any]:
         from distributed import as_completed
@@ -132,10 +226,32 @@ class DaskBackend:
     def result(self, handle: Any) -> Any:
         return handle.result()
 
+    def terminate(self) -> None:
+        with contextlib.suppress(Exception):
+            self.client.cancel(self._futures, force=True)
+
     def close(self) -> None:
-        self.client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        # A local cluster's nannies log "killing" warnings when a worker takes longer than
+        # their timeout to stop (a busy machine): routine at the end of a sweep, not a failure.
+        with _quiet_loggers("distributed"):
+            self.client.close()
+            if self._cluster is not None:
+                self._cluster.close()
+
+
+@contextlib.contextmanager
+def _quiet_loggers(prefix: str) -> Iterator[None]:
+    names = [prefix] + [
+        n for n in list(logging.root.manager.loggerDict) if n.startswith(prefix + ".")
+    ]
+    saved = {n: logging.getLogger(n).level for n in names}
+    try:
+        for n in names:
+            logging.getLogger(n).setLevel(logging.ERROR)
+        yield
+    finally:
+        for n, level in saved.items():
+            logging.getLogger(n).setLevel(level)
 
 
 # --------------------------------------------------------------------------------------------
@@ -152,72 +268,105 @@ def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def _pid_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    # A killed process whose parent has not reaped it (an orphan in a container whose init
-    # does not reap) still answers kill(pid, 0): a zombie holds no lock.
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text(encoding="ascii")
-    except OSError:
-        return True
-    return stat.rpartition(")")[2].split()[:1] != ["Z"]
+class CaseLock:
+    """An exclusive ``flock`` on ``OUT/cases/<case_id>/.lock`` while a process runs the case.
 
+    The kernel releases the lock when its holder exits in any way (also SIGKILL, out of
+    memory), so a lock is never stale and no rule about dead owners is needed. The file holds
+    the holder's pid and host for a reader; it is removed on release. Between ``open`` and
+    ``flock`` the previous holder may have removed the file: the lock is good only if the path
+    still names the file locked (same inode), otherwise it is taken again.
 
-def _lock_owner(lock: Path) -> tuple[int, str] | None:
-    try:
-        text = lock.read_text(encoding="utf-8").split()
-    except OSError:
-        return None
-    try:
-        return int(text[0]), (text[1] if len(text) > 1 else "")
-    except (ValueError, IndexError):
-        return None
+    ``flock`` works on local file systems and, on Linux, on NFS (emulated there with byte-range
+    locks, so across hosts too).
+    """
 
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._fd: int | None = None
 
-def lock_is_stale(lock: Path) -> bool:
-    """A lock held by a dead process of this host (or unreadable, half-written)."""
-    owner = _lock_owner(lock)
-    if owner is None:
-        # Created but not yet written by a live process, or left empty by a kill: treat as
-        # stale only once it is old enough that no writer can still be on its way.
-        try:
-            return time.time() - lock.stat().st_mtime > 60.0
-        except FileNotFoundError:
-            return True
-    pid, host = owner
-    if host and host != socket.gethostname():
-        return False  # another machine's process: cannot check, assume it is alive
-    return pid == os.getpid() or not _pid_alive(pid)
-
-
-def _acquire(lock: Path) -> bool:
-    """Create ``lock`` exclusively (taking over a stale one); False if a live process has it."""
-    for _ in range(2):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            if not lock_is_stale(lock):
-                return False
-            # Move the stale lock aside under a unique name: of two processes taking it over at
-            # once only one rename succeeds, so only one of them goes on to create a new lock.
-            aside = lock.with_name(f"{LOCK_NAME}.stale.{os.getpid()}")
+    def acquire(self) -> bool:
+        """Take the lock without waiting; False when another live process holds it."""
+        while True:
+            fd = os.open(self.path, os.O_CREAT | os.O_RDWR | os.O_CLOEXEC, 0o644)
             try:
-                os.replace(lock, aside)
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                return False
+            try:
+                same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
             except FileNotFoundError:
+                same = False
+            if not same:  # released and removed between our open and flock: take the new one
+                os.close(fd)
                 continue
-            aside.unlink(missing_ok=True)
-            continue
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(f"{os.getpid()} {socket.gethostname()}\n")
-        return True
-    return False
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()} {socket.gethostname()}\n".encode())
+            self._fd = fd
+            return True
+
+    def release(self) -> None:
+        """Remove the file while still holding it, then drop the lock."""
+        if self._fd is None:
+            return
+        try:
+            self.path.unlink(missing_ok=True)
+        finally:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> CaseLock:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def lock_is_held(path: Path) -> bool:
+    """Whether a live process holds the case lock at ``path`` now."""
+    if not path.exists():
+        return False
+    lock = CaseLock(path)
+    if lock.acquire():
+        lock.release()
+        return False
+    return True
+
+
+# Linux prctl(2) option: the signal a process gets when the thread that created it exits.
+_PR_SET_PDEATHSIG = 1
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while True:
+        time.sleep(1.0)
+        if os.getppid() != parent_pid:
+            os._exit(1)
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Initializer of every pool worker: it dies with the sweep's main process.
+
+    SIGINT is ignored (Ctrl-C reaches the whole process group; the main process then ends its
+    workers itself, so that no case is abandoned half-way and retried by the pool); SIGTERM
+    ends the worker at once. On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill
+    the worker when the main process dies, even by SIGKILL; elsewhere a thread checks the
+    parent every second. A parent that died before this ran is caught by ``getppid``.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if not armed:
+        threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    if os.getppid() != parent_pid:
+        os._exit(1)
 
 
 def clean_case_folder(folder: Path) -> None:
@@ -230,7 +379,7 @@ def clean_case_folder(folder: Path) -> None:
         elif entry.name.startswith(".") and entry.name.endswith(".tmp"):
             entry.unlink(missing_ok=True)
         elif entry.name.startswith(f"{LOCK_NAME}.stale."):
-            entry.unlink(missing_ok=True)
+            entry.unlink(missing_ok=True)  # left by versions before the flock locks
 
 
 def case_state(folder: Path) -> str:
@@ -248,21 +397,22 @@ def run_case(case_id: str, scenario: Scenario, folder: str) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``case_id``, ``status`` ("done", "failed", "skipped" when another process holds the
-        case or finished it meanwhile), ``error`` (message or ""), ``wall_time_s`` (the whole
-        case, with writing) and ``summary`` (a few numbers of summary.json, or None).
+        ``case_id``, ``status`` ("done", "failed", "skipped" when it was finished meanwhile,
+        "busy" when another live process holds the case), ``error`` (message or ""),
+        ``wall_time_s`` (the whole case, with writing) and ``summary`` (a few numbers of
+        summary.json, or None).
     """
     from vortexfiber.run import run
 
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
-    lock = out / LOCK_NAME
+    lock = CaseLock(out / LOCK_NAME)
     record: dict[str, Any] = {"case_id": case_id, "error": "", "summary": None}
-    if not _acquire(lock):
+    if not lock.acquire():
         # Another live process runs this case now (a second sweep over the same folder).
         return {**record, "status": "busy", "error": "run by another process", "wall_time_s": 0.0}
     t0 = time.perf_counter()
-    try:
+    with lock:
         clean_case_folder(out)
         if (out / SUMMARY_NAME).is_file():
             return {**record, "status": "skipped", "wall_time_s": 0.0}
@@ -288,8 +438,6 @@ def run_case(case_id: str, scenario: Scenario, folder: str) -> dict[str, Any]:
             "wall_time_s": time.perf_counter() - t0,
             "summary": summary,
         }
-    finally:
-        lock.unlink(missing_ok=True)
 
 
 # --------------------------------------------------------------------------------------------
@@ -311,6 +459,10 @@ class SweepOutcome:
         Case ids that another live process was running (not run here).
     failed_before : list of str
         Case ids that failed in an earlier pass and were not retried.
+    cancelled : list of str
+        Case ids not finished because the pass was interrupted (queued or in flight).
+    interrupted : str
+        The signal that stopped the pass ("SIGINT", "SIGTERM"), or "".
     records : dict
         case_id -> the record of :func:`run_case` for the cases run now.
     wall_time_s : float
@@ -322,15 +474,19 @@ class SweepOutcome:
     skipped: list[str] = field(default_factory=list)
     failed_before: list[str] = field(default_factory=list)
     busy: list[str] = field(default_factory=list)
+    cancelled: list[str] = field(default_factory=list)
+    interrupted: str = ""
     records: dict[str, dict[str, Any]] = field(default_factory=dict)
     wall_time_s: float = 0.0
 
     def line(self) -> str:
-        """``N done, M failed, K skipped (already done)``."""
+        """``N done, M failed, K skipped (already done)``, and what was not run."""
         text = (
             f"{len(self.done)} done, {len(self.failed)} failed, "
             f"{len(self.skipped)} skipped (already done)"
         )
+        if self.cancelled:
+            text += f"; {len(self.cancelled)} not run ({self.interrupted or 'interrupted'})"
         if self.busy:
             text += f"; {len(self.busy)} run by another process at the same time"
         if self.failed_before:
@@ -338,13 +494,26 @@ class SweepOutcome:
         return text
 
 
-def _progress_bar(total: int, enabled: bool | None) -> Any:
-    show = sys.stderr.isatty() if enabled is None else enabled
-    if not show or total == 0:
-        return None
-    from tqdm import tqdm
+@contextlib.contextmanager
+def _interrupts() -> Iterator[None]:
+    """SIGINT and SIGTERM raise :class:`_Interrupt` in the main thread while inside; only the
+    first one, so that a second Ctrl-C does not break off the (bounded) clean-up."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired: list[int] = []
 
-    return tqdm(total=total, unit="case", file=sys.stderr, dynamic_ncols=True, desc="sweep")
+    def handler(signum: int, frame: object) -> None:
+        if not fired:
+            fired.append(signum)
+            raise _Interrupt(signum)
+
+    saved = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
 
 
 def run_cases(
@@ -357,8 +526,11 @@ def run_cases(
 ) -> SweepOutcome:
     """Run the cases not done yet through a backend made by ``backend_factory(n_to_run)``.
 
-    The backend is created only when there is something to run, and closed at the end (also
-    on an error or Ctrl-C: cases still queued are cancelled; finished ones stay done).
+    The backend is created only when there is something to run, and closed at the end. On
+    SIGINT (Ctrl-C) or SIGTERM the queued cases are cancelled, the workers ended and the pass
+    returns at once with ``interrupted`` set; finished cases stay done, the cases in flight
+    leave nothing behind (a rerun runs them). ``progress``: False for none, otherwise a bar on
+    a terminal or log lines (:func:`vortexfiber.progress.progress_bar`).
     """
     t0 = time.perf_counter()
     outcome = SweepOutcome()
@@ -374,45 +546,71 @@ def run_cases(
         else:
             todo.append(case)
     if todo:
-        backend = backend_factory(len(todo))
-        bar = _progress_bar(len(todo), progress)
-        try:
-            handles = {
-                backend.submit(run_case, c.case_id, c.scenario, str(root / c.case_id)): c
-                for c in todo
-            }
-            for h in backend.as_completed(handles):
-                case = handles[h]
-                try:
-                    rec = backend.result(h)
-                except Exception as exc:
-                    # The worker itself died (killed, out of memory): no error.json, so that a
-                    # rerun tries the case again.
-                    rec = {
-                        "case_id": case.case_id,
-                        "status": "failed",
-                        "error": f"worker failed: {type(exc).__name__}: {exc}",
-                        "wall_time_s": 0.0,
-                        "summary": None,
-                    }
-                outcome.records[case.case_id] = rec
-                {"done": outcome.done, "failed": outcome.failed, "busy": outcome.busy}.get(
-                    rec["status"], outcome.skipped
-                ).append(case.case_id)
-                if bar is not None:
+        bar = None
+        with _interrupts():
+            backend = None
+            try:
+                backend = backend_factory(len(todo))
+                log.debug("sweep: %d of %d cases to run", len(todo), len(cases))
+                handles = {
+                    backend.submit(run_case, c.case_id, c.scenario, str(root / c.case_id)): c
+                    for c in todo
+                }
+                # After the submits: the pool forks its workers there, before any thread of
+                # the progress display starts.
+                bar = progress_bar(
+                    "sweep", len(todo), "cases", enabled=progress is not False, each_update=True
+                )
+                for h in backend.as_completed(handles):
+                    case = handles[h]
+                    rec = _record(backend, h, case)
+                    outcome.records[case.case_id] = rec
+                    {"done": outcome.done, "failed": outcome.failed, "busy": outcome.busy}.get(
+                        rec["status"], outcome.skipped
+                    ).append(case.case_id)
+                    wall = rec["wall_time_s"]
+                    log.debug("sweep: case %s %s (%.1f s)", case.case_id, rec["status"], wall)
                     bar.set_postfix_str(f"{len(outcome.failed)} failed", refresh=False)
                     bar.update(1)
-        finally:
-            if bar is not None:
-                bar.close()
-            backend.close()
-    # Leftovers of a killed earlier pass in folders nobody holds now.
+            except (_Interrupt, KeyboardInterrupt) as exc:
+                signum = exc.signum if isinstance(exc, _Interrupt) else signal.SIGINT
+                outcome.interrupted = signal.Signals(signum).name
+                if backend is not None:
+                    backend.terminate()
+                # A case may have finished on disk before its result reached this process.
+                for c in todo:
+                    if c.case_id not in outcome.records:
+                        state = case_state(root / c.case_id)
+                        {"done": outcome.done, "failed": outcome.failed}.get(
+                            state, outcome.cancelled
+                        ).append(c.case_id)
+            finally:
+                if bar is not None:
+                    bar.close()
+                if backend is not None:
+                    backend.close()
+    # Leftovers of a killed or interrupted pass in folders nobody holds now.
     for case in cases:
         folder = root / case.case_id
-        lock = folder / LOCK_NAME
-        if lock.exists() and lock_is_stale(lock):
-            lock.unlink(missing_ok=True)
-        if not lock.exists():
-            clean_case_folder(folder)
+        lock = CaseLock(folder / LOCK_NAME)
+        if folder.is_dir() and lock.acquire():
+            with lock:
+                clean_case_folder(folder)
     outcome.wall_time_s = time.perf_counter() - t0
     return outcome
+
+
+def _record(backend: Backend, handle: Any, case: Case) -> dict[str, Any]:
+    try:
+        rec: dict[str, Any] = backend.result(handle)
+    except Exception as exc:
+        # The worker itself died (killed, out of memory): no error.json, so that a rerun
+        # tries the case again.
+        rec = {
+            "case_id": case.case_id,
+            "status": "failed",
+            "error": f"worker failed: {type(exc).__name__}: {exc}",
+            "wall_time_s": 0.0,
+            "summary": None,
+        }
+    return rec

@@ -350,6 +350,8 @@ def _samples(spec: SweepSpec) -> list[dict[str, Any]]:
     keys = list(spec.parameters)
     n = int(spec.samples or 0)
     d = len(keys)
+    # rng= (SPEC 7) replaced seed= in scipy 1.15, the floor in pyproject.toml; an int seed
+    # means numpy.random.default_rng(seed) under either name, so the samples are the same.
     if spec.mode == "lhs":
         unit = qmc.LatinHypercube(d=d, rng=spec.seed).random(n)
     else:
