@@ -26,6 +26,7 @@ __all__ = [
     "DEFAULT_INTERVAL_S",
     "Progress",
     "add_logging_flags",
+    "auto_enabled",
     "configure_logging",
     "progress_bar",
     "reset_logging",
@@ -230,6 +231,15 @@ def progress_bar(
     if _isatty(sys.stderr) or not PROGRESS_LOGGER.hasHandlers():
         return _TqdmProgress(desc, total, unit, **tqdm_kwargs)
     return _LogProgress(desc, total, unit, _interval(), each_update)
+
+
+def auto_enabled(progress: bool | None) -> bool:
+    """``progress`` None ("automatic"): on a terminal, or where logging is configured (then
+    as log lines); not in an unconfigured script writing to a file, which would get tqdm's
+    carriage returns."""
+    if progress is not None:
+        return progress
+    return _isatty(sys.stderr) or PROGRESS_LOGGER.hasHandlers()
 
 
 def _isatty(stream: Any) -> bool:

@@ -191,18 +191,19 @@ def test_signal_stops_sweep_keeps_finished_cancels_queued(
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+    # The case in flight and the queued one did not run; nothing is left locked or partial.
+    assert not (out / "cases" / ids[1] / "summary.json").exists()
+    assert not (out / "cases" / ids[2] / "summary.json").exists()
+    assert not [p for p in (out / "cases").rglob("*") if p.name.startswith(".")]
+    _wait("end of every worker", lambda: all(_gone(w) for w in workers))
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
+    assert [r["status"] for r in _index(out)] == ["failed", "pending", "pending"]
     name = signal.Signals(signum).name
     lines = [ln for ln in stderr.splitlines() if "interrupted" in ln]
     assert len(lines) == 1 and f"interrupted by {name}" in lines[0]
     assert "1 finished cases kept, 2 not run" in lines[0]
     assert f"0 done, 1 failed, 0 skipped (already done); 2 not run ({name})" in stdout
-    assert [r["status"] for r in _index(out)] == ["failed", "pending", "pending"]
-    assert not (out / "cases" / ids[1] / "summary.json").exists()
-    assert not (out / "cases" / ids[2] / "summary.json").exists()
-    assert not [p for p in (out / "cases").rglob("*") if p.name.startswith(".")]
-    _wait("end of every worker", lambda: all(_gone(w) for w in workers))
 
 
 @linux_only

@@ -131,9 +131,10 @@ def run_sweep(
     retry_failed : bool
         Run cases with an ``error.json`` again.
     progress : bool or None
-        False: no progress display. Otherwise a bar on a terminal, or log lines (logger
+        False: no progress display. True: a bar on a terminal, or log lines (logger
         ``vortexfiber.progress``, per case and at a steady interval) when stderr is not one
-        and logging is configured (:mod:`vortexfiber.progress`).
+        and logging is configured (:mod:`vortexfiber.progress`). None: either, where it can
+        be seen (not in an unconfigured script writing to a file).
     plots : bool
         Write ``out/plots``.
     echo : callable or None

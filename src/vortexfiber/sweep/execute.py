@@ -44,7 +44,7 @@ from typing import Any, Protocol
 
 from vortexfiber.config import Scenario
 from vortexfiber.errors import InputError, VortexfiberError
-from vortexfiber.progress import progress_bar
+from vortexfiber.progress import auto_enabled, progress_bar
 from vortexfiber.sweep.spec import Case
 
 __all__ = [
@@ -529,8 +529,9 @@ def run_cases(
     The backend is created only when there is something to run, and closed at the end. On
     SIGINT (Ctrl-C) or SIGTERM the queued cases are cancelled, the workers ended and the pass
     returns at once with ``interrupted`` set; finished cases stay done, the cases in flight
-    leave nothing behind (a rerun runs them). ``progress``: False for none, otherwise a bar on
-    a terminal or log lines (:func:`vortexfiber.progress.progress_bar`).
+    leave nothing behind (a rerun runs them). ``progress``: False for none, True for a bar on
+    a terminal or log lines (:func:`vortexfiber.progress.progress_bar`), None for either
+    where it can be seen (:func:`vortexfiber.progress.auto_enabled`).
     """
     t0 = time.perf_counter()
     outcome = SweepOutcome()
@@ -559,7 +560,7 @@ def run_cases(
                 # After the submits: the pool forks its workers there, before any thread of
                 # the progress display starts.
                 bar = progress_bar(
-                    "sweep", len(todo), "cases", enabled=progress is not False, each_update=True
+                    "sweep", len(todo), "cases", enabled=auto_enabled(progress), each_update=True
                 )
                 for h in backend.as_completed(handles):
                     case = handles[h]
