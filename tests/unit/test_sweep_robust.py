@@ -334,7 +334,7 @@ def test_progress_lines_at_a_steady_interval(monkeypatch: pytest.MonkeyPatch) ->
         bar = progress_bar("sweep", 4, "cases")
         bar.update(1)
         deadline = time.monotonic() + WAIT_S
-        while len(STAMP.findall(sys.stderr.getvalue())) < 3:  # beats without any update
+        while sys.stderr.getvalue().count("1/4 cases") < 2:  # beats without any update
             assert time.monotonic() < deadline
             time.sleep(0.02)
         bar.close()
@@ -342,7 +342,9 @@ def test_progress_lines_at_a_steady_interval(monkeypatch: pytest.MonkeyPatch) ->
         reset_logging()
     lines = sys.stderr.getvalue().splitlines()
     assert all(STAMP.match(ln) for ln in lines)
-    assert "sweep: 1/4 cases (25 %)" in lines[0] and "left" in lines[0]
+    # (a beat may come before the update on a busy machine: "0/4 cases")
+    counted = [ln for ln in lines if "sweep: 1/4 cases (25 %)" in ln]
+    assert len(counted) >= 2 and all("elapsed, about" in ln and "left" in ln for ln in counted)
     # --quiet: nothing at all.
     monkeypatch.setattr(sys, "stderr", io.StringIO())
     configure_logging(-1)
