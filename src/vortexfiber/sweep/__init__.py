@@ -81,7 +81,7 @@ class SweepResult:
     def exit_code(self) -> int:
         """The command line's exit code for the index: 0 every case done, 1 some case failed
         (now or before), 3 none failed but some not finished ("pending": run by another
-        process at the same time, or not reached)."""
+        process at the same time, or its worker died)."""
         statuses = {r["status"] for r in self.rows}
         if "failed" in statuses:
             return 1
