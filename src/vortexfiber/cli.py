@@ -205,6 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Expand a sweep file into cases, run those not done yet (each into "
         "OUT/cases/<case_id>, as 'vortexfiber run' would), and rebuild OUT/index.csv, "
         "OUT/sweep.nc and OUT/plots. Rerunning after an interruption runs only the rest.",
+        epilog="exit codes: 0 every case done, 1 some case failed, 2 bad input, 3 some case "
+        "pending (run by another process, or its worker died), 130 interrupted (Ctrl-C or "
+        "SIGTERM: queued cases cancelled, finished ones kept)",
     )
     sw.add_argument("sweep", metavar="SWEEP.toml", help="sweep file (see examples/sweeps)")
     sw.add_argument(
