@@ -1,11 +1,14 @@
 """Command line: ``vortexfiber run``, ``sweep``, ``report``, ``presets`` and ``validate``.
 
 Errors that a user can cause print one message and exit with code 2 (bad input) or 1 (a solve
-that failed); no traceback.
+that failed); no traceback. ``run`` exits with 3 when its results are written with a warning
+(a dynamic run that did not settle, a penetration above its bound: :func:`vortexfiber.run.
+run_warnings`).
 
 ::
 
     vortexfiber run [SCENARIO.toml | --preset NAME] [-o OUT] [--set KEY=VALUE ...] [--quiet]
+                    [--overwrite]
     vortexfiber sweep SWEEP.toml [-o OUT] [--workers N | --dask ADDRESS | --dask local]
     vortexfiber report [RESULT_DIR | SCENARIO.toml] [-o OUT] [--measured FILE.csv]
     vortexfiber presets                 # names and descriptions, the default marked
@@ -29,12 +32,15 @@ from vortexfiber.errors import VortexfiberError
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from vortexfiber.errors import InputError
     from vortexfiber.validation import CASES, run_validation
 
     names = args.case or list(CASES)
-    for n in names:
-        if n not in CASES:
-            raise VortexfiberError(f"unknown case {n!r}; allowed: {', '.join(CASES)}")
+    unknown = [n for n in names if n not in CASES]
+    if unknown:
+        raise InputError(
+            f"unknown validation case {unknown[0]!r}; allowed: {', '.join(CASES)} (none: all)"
+        )
     t0 = time.perf_counter()
     rows = run_validation(names)
     w_case = max(len(r.case) for r in rows)
@@ -68,7 +74,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         preset_names,
     )
     from vortexfiber.errors import ConfigError
-    from vortexfiber.run import run
+    from vortexfiber.run import WARNING_EXIT_CODE, run
 
     overrides = list(args.set or [])
     if args.scenario is not None and args.preset is not None:
@@ -91,10 +97,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
             scenario = apply_overrides(scenario, overrides)
     # The bar only on a terminal: in a log file tqdm's carriage returns are noise.
     progress = not args.quiet and sys.stderr.isatty()
-    outputs = run(scenario, args.out, progress=progress, echo=None if args.quiet else print)
+    outputs = run(
+        scenario,
+        args.out,
+        progress=progress,
+        echo=None if args.quiet else print,
+        overwrite=args.overwrite,
+    )
     if args.quiet:
         print(f"{outputs.run.solution.status}: {len(outputs.files)} files in {outputs.folder}")
-    return 0
+    for text in outputs.warnings:
+        print(f"vortexfiber: warning: {text}", file=sys.stderr)
+    return WARNING_EXIT_CODE if outputs.warnings else 0
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -157,10 +171,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser(
         "run",
-        help="solve a scenario and write result.nc, VTK files, a figure and summary.json",
+        help="solve a scenario and write result.nc, VTK files, figures, report.html and "
+        "summary.json",
         description="Solve a scenario (default: the default preset) and write its results into "
-        "OUT: result.nc, fiber.pvd with fiber_NNNN.vtp, trajectory.png and summary.json. "
-        "Nothing is written when the scenario is wrong or the solve fails.",
+        "OUT: result.nc, fiber.pvd with fiber_NNNN.vtp, trajectory.png (dynamic runs also "
+        "velocity.png and fiber.gif), report.html and summary.json (output.vtk, "
+        "output.figures and output.report turn them off). Nothing is written when the scenario "
+        "is wrong or the solve fails. Exit codes: 0 done; 1 the solve or the writing failed; 2 "
+        "bad input (also an OUT that holds an earlier run, without --overwrite); 3 done with a "
+        "warning (a dynamic run that reached solver.t_end without settling, a penetration "
+        "above its bound; in summary.json 'warnings'); 130 interrupted.",
     )
     r.add_argument(
         "scenario",
@@ -181,6 +201,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "-q", "--quiet", action="store_true", help="no progress bar and a one-line summary"
+    )
+    r.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the results of an earlier run in OUT (without it such an OUT is refused)",
     )
     r.set_defaults(func=_cmd_run)
 

@@ -16,7 +16,8 @@
     ``output.figures = true``.
 ``report.html``
     The self-contained page that reproduces the paper's analysis for this run
-    (:func:`vortexfiber.report.write_report`); skipped with ``report=False`` (sweeps).
+    (:func:`vortexfiber.report.write_report`); skipped with ``output.report = false`` or
+    ``report=False`` (sweeps).
 ``summary.json``
     Status, wrap angles against the paper's, turns, whirl rate, penetration against its bound,
     solver effort, versions and the file list. Written last: a folder with a ``summary.json``
@@ -24,11 +25,27 @@
 
 Nothing half-written ever looks complete: the solve runs before anything is written (a bad
 scenario or a failed solve leaves ``out`` as it was, and does not create it), all files are
-written into a hidden ``out/.partial-<random>`` folder and moved into place only when every one
-of them succeeded, and the partial folder is removed on any error. Files of an earlier run under
-this run's names are replaced; files of an earlier run that this run does not write (step files
-beyond this run's count, a figure that this run does not draw) are removed, so that the folder
-holds one run; other files in ``out`` are left alone.
+written into a hidden ``out/.partial-<pid>-<random>`` folder and moved into place only when
+every one of them succeeded, and the partial folder is removed on any error. A partial folder
+whose process is gone (a run killed while writing) is removed by the next run into ``out``.
+Before the solve, a probe folder is created and removed where ``out`` will be, so that an
+output place that cannot be written fails at once, not after the solve.
+
+An ``out`` that holds an earlier run's files (``summary.json``, ``result.nc``, ...) is refused
+with ``overwrite=False`` (``vortexfiber run`` without ``--overwrite``). With ``overwrite=True``
+(the default of this function) files of an earlier run under this run's names are replaced;
+files of an earlier run that this run does not write (step files beyond this run's count, a
+figure that this run does not draw) are removed, so that the folder holds one run; other files
+in ``out`` are left alone.
+
+Statuses and warnings: ``status`` (in ``result.nc``, ``summary.json`` and the printout) is
+``converged`` for a static equilibrium or a dynamic run that settled, and ``reached_t_end``
+for a dynamic run that ran to ``solver.t_end`` without settling. :func:`run_warnings` lists
+what a reader must know before using the numbers: a run that did not settle although
+``solver.settle_time > 0`` asked it to, and a largest penetration above its bound
+(``contact.penetration_fraction``). They are stored as ``warnings`` in ``summary.json`` and
+``result.nc``, printed, and ``vortexfiber run`` exits with :data:`WARNING_EXIT_CODE` (3) when
+there is any (the files are written all the same).
 """
 
 from __future__ import annotations
@@ -55,6 +72,7 @@ from vortexfiber.errors import InputError, VortexfiberError
 from vortexfiber.report import REPORT_NAME
 from vortexfiber.scenario import ScenarioRun, solve_scenario
 from vortexfiber.solvers.dynamic import DynamicSolution
+from vortexfiber.solvers.status import Status
 
 __all__ = [
     "FIGURE_NAME",
@@ -62,9 +80,11 @@ __all__ = [
     "REPORT_NAME",
     "RESULT_NAME",
     "SUMMARY_NAME",
+    "WARNING_EXIT_CODE",
     "RunOutputs",
     "format_summary",
     "run",
+    "run_warnings",
 ]
 
 RESULT_NAME = "result.nc"
@@ -73,6 +93,13 @@ FIGURE_NAME = "trajectory.png"
 SUMMARY_NAME = "summary.json"
 VELOCITY_FIGURE_NAME = "velocity.png"
 ANIMATION_NAME = "fiber.gif"
+
+#: Exit code of ``vortexfiber run`` when the results are written but :func:`run_warnings`
+#: found something (0: clean, 1: the solve or the writing failed, 2: bad input).
+WARNING_EXIT_CODE = 3
+#: Prefix of the staging folders in ``out`` (followed by the writer's process id).
+PARTIAL_PREFIX = ".partial-"
+_PARTIAL_PATTERN = re.compile(r"^\.partial-(\d+)-")
 
 # Step files of the VTK series: fiber_0000.vtp, ... (write_vtk_series names them so).
 _VTP_PATTERN = re.compile(r"^fiber_\d{4,}\.vtp$")
@@ -118,6 +145,11 @@ class RunOutputs:
     run: ScenarioRun
     summary_data: dict[str, Any] = field(default_factory=dict)
     report: Path | None = None
+
+    @property
+    def warnings(self) -> list[str]:
+        """The run's warnings (:func:`run_warnings`); empty for a clean run."""
+        return list(self.summary_data.get("warnings", []))
 
     def dataset(self):  # -> xarray.Dataset
         """The written ``result.nc`` as an in-memory :class:`xarray.Dataset`."""
@@ -191,8 +223,26 @@ def _is_pseudo(scenario: Scenario) -> bool:
     return scenario.solver.frame == "whirl" or scenario.solver.continuation == "pseudo-transient"
 
 
-def _check_out(out: Path) -> None:
-    """Fail early (before a solve of half a minute) if ``out`` cannot become a folder."""
+#: The names a run writes into ``out`` (besides the ``fiber_NNNN.vtp`` step files).
+_RUN_NAMES = (
+    RESULT_NAME,
+    PVD_NAME,
+    FIGURE_NAME,
+    VELOCITY_FIGURE_NAME,
+    ANIMATION_NAME,
+    REPORT_NAME,
+    SUMMARY_NAME,
+)
+
+
+def _is_run_file(name: str) -> bool:
+    return name in _RUN_NAMES or bool(_VTP_PATTERN.match(name))
+
+
+def _check_out(out: Path, overwrite: bool = True) -> None:
+    """Fail early (before a solve of half a minute) if ``out`` cannot become the output folder:
+    not a folder, not writable (a probe folder is made and removed where the staging folder
+    will be), or (``overwrite=False``) holding an earlier run's files."""
     if out.exists() and not out.is_dir():
         raise InputError(f"output folder {out} exists and is not a folder; choose another -o")
     probe = out
@@ -200,8 +250,76 @@ def _check_out(out: Path) -> None:
         if probe.parent == probe:
             break
         probe = probe.parent
-    if probe.exists() and (not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK)):
-        raise InputError(f"cannot create output folder {out}: {probe} is not a writable folder")
+    if not probe.is_dir():
+        raise InputError(f"cannot create output folder {out}: {probe} is not a folder")
+    try:
+        # root passes os.access everywhere, and /proc or a read-only mount refuse a mkdir all
+        # the same: try it
+        os.rmdir(tempfile.mkdtemp(prefix=".probe-", dir=probe))
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise InputError(
+            f"cannot write the output folder {out}: {probe} is not writable ({why}); choose "
+            "another -o"
+        ) from None
+    if not overwrite and out.is_dir():
+        earlier = sorted(p.name for p in out.iterdir() if _is_run_file(p.name))
+        if earlier:
+            shown = ", ".join(earlier[:3]) + (", ..." if len(earlier) > 3 else "")
+            raise InputError(
+                f"output folder {out} holds an earlier run ({shown}); give --overwrite to "
+                "replace it, or another -o"
+            )
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # a live process of another user
+    return True
+
+
+def clean_stale_partials(out: Path) -> list[Path]:
+    """Remove the staging folders in ``out`` whose writer process is gone (a run killed
+    while writing; also those of versions before the process id was in the name). Returns
+    the folders removed."""
+    removed: list[Path] = []
+    if not out.is_dir():
+        return removed
+    for entry in out.iterdir():
+        if not entry.name.startswith(PARTIAL_PREFIX) or not entry.is_dir():
+            continue
+        m = _PARTIAL_PATTERN.match(entry.name)
+        if m is not None and (int(m.group(1)) == os.getpid() or _pid_alive(int(m.group(1)))):
+            continue
+        shutil.rmtree(entry, ignore_errors=True)
+        removed.append(entry)
+    return removed
+
+
+def run_warnings(scenario: Scenario, res: ScenarioRun) -> list[str]:
+    """What a reader must know before using a run's numbers (module docstring): one line each;
+    empty for a clean run."""
+    out: list[str] = []
+    status = str(res.solution.status)
+    if status == str(Status.REACHED_T_END) and scenario.solver.settle_time > 0:
+        out.append(
+            f"reached_t_end: the fibre did not settle by solver.t_end = "
+            f"{scenario.solver.t_end:g} s (the last state is not the settled wrap); raise "
+            "solver.t_end, or set solver.settle_time = 0 to run to t_end on purpose"
+        )
+    bound = res.problem.allowed_penetration
+    if res.max_penetration > bound:
+        out.append(
+            f"penetration: the largest penetration into the spindle, "
+            f"{1e6 * res.max_penetration:.3g} um, exceeds its bound {1e6 * bound:.3g} um "
+            f"(contact.penetration_fraction = {scenario.contact.penetration_fraction:g}); "
+            "raise contact.impact_speed (dynamic) or refine the mesh"
+        )
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -253,6 +371,7 @@ def _summary_data(
     return {
         "status": str(res.solution.status),
         "message": res.solution.message,
+        "warnings": run_warnings(scenario, res),
         "scenario": scenario.name,
         "description": scenario.description,
         "method": res.method,
@@ -404,6 +523,8 @@ def format_summary(scenario: Scenario, res: ScenarioRun, folder: Path | None = N
             f"  solver: {eff['increments']} {kind} ({eff['converged_increments']} converged), "
             f"{eff['newton_iterations']} Newton iterations; wall time {res.wall_time:.1f} s"
         )
+    for text in run_warnings(scenario, res):
+        lines.append(f"  warning: {text}")
     if folder is not None:
         report = (folder / REPORT_NAME).is_file()
         lines.append(f"  files in {folder}: {', '.join(_file_groups(scenario, eff, report))}")
@@ -515,6 +636,8 @@ def _write_result(path: Path, scenario: Scenario, res: ScenarioRun, keep: np.nda
             "static equilibrium"
         ),
         "history_coordinate": "increment: every attempted step of the solve, also cut ones",
+        # one warning per line (run_warnings); "" for a clean run
+        "warnings": "\n".join(run_warnings(scenario, res)),
     }
     dynamic = isinstance(sol, DynamicSolution)
     if dynamic:
@@ -669,16 +792,7 @@ def _publish(partial: Path, out: Path, names: list[str]) -> None:
     written = set(names)
     for entry in out.iterdir():
         name = entry.name
-        ours = name in (
-            RESULT_NAME,
-            PVD_NAME,
-            FIGURE_NAME,
-            VELOCITY_FIGURE_NAME,
-            ANIMATION_NAME,
-            REPORT_NAME,
-            SUMMARY_NAME,
-        ) or bool(_VTP_PATTERN.match(name))
-        if ours and name not in written and entry.is_file():
+        if _is_run_file(name) and name not in written and entry.is_file():
             entry.unlink(missing_ok=True)
 
 
@@ -695,15 +809,17 @@ def run(
     progress: bool = True,
     echo: Callable[[str], object] | None = print,
     report: bool = True,
+    overwrite: bool = True,
 ) -> RunOutputs:
     """Solve ``scenario`` and write its result files into the folder ``out``.
 
     Parameters
     ----------
     scenario : Scenario
-        A validated scenario (``solver.mode = "static"``; dynamic is not available yet).
+        A validated scenario, static or dynamic (``solver.mode``).
     out : path-like
         Output folder; created (with its parents) when missing, only after the solve succeeded.
+        Stale staging folders in it (their process gone) are removed.
     base_dir : path-like, optional
         Folder against which a relative ``airflow.file`` is resolved (None: the working
         directory). :func:`vortexfiber.config.load_scenario` already makes the paths in a
@@ -714,7 +830,11 @@ def run(
         Called with each line of the printed summary (default :func:`print`); None prints
         nothing.
     report : bool
-        Also write ``report.html`` (:func:`vortexfiber.report.write_report`, a few seconds).
+        Also write ``report.html`` (:func:`vortexfiber.report.write_report`, a few seconds)
+        unless the scenario's ``output.report`` is false.
+    overwrite : bool
+        Replace an earlier run's files in ``out`` (default); False refuses such a folder
+        before the solve (InputError), as ``vortexfiber run`` does without ``--overwrite``.
 
     Returns
     -------
@@ -726,14 +846,17 @@ def run(
     ConfigError
         A scenario that cannot be solved as given (exit code 2 on the command line).
     InputError
-        An output folder that cannot be created (checked before the solve).
+        An output folder that cannot be created or written, or (``overwrite=False``) that
+        holds an earlier run (checked before the solve).
     VortexfiberError
         Writing failed (for example a full disk); nothing is published.
     SolverError
         A solve that did not converge (exit code 1); nothing is written.
     """
     out_dir = Path(out)
-    _check_out(out_dir)
+    _check_out(out_dir, overwrite)
+    report = report and scenario.output.report
+    clean_stale_partials(out_dir)
     res = solve_scenario(
         scenario, base_dir=None if base_dir is None else Path(base_dir), progress=progress
     )
@@ -745,7 +868,7 @@ def run(
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create output folder {out_dir}: {exc.strerror}") from None
-    partial = Path(tempfile.mkdtemp(prefix=".partial-", dir=out_dir))
+    partial = Path(tempfile.mkdtemp(prefix=f"{PARTIAL_PREFIX}{os.getpid()}-", dir=out_dir))
     try:
         names = [RESULT_NAME]
         _write_result(partial / RESULT_NAME, scenario, res, keep)
@@ -767,8 +890,9 @@ def run(
         if report:
             from vortexfiber.report import write_report
 
-            # reads the finished result.nc and summary.json of the partial folder
-            write_report(partial, partial / REPORT_NAME)
+            # reads the finished result.nc and summary.json of the partial folder, and names
+            # the folder they are published into
+            write_report(partial, partial / REPORT_NAME, folder_label=out_dir)
         _publish(partial, out_dir, names)
     except OSError as exc:
         # Not bad input (disk full, permissions changed under us): exit code 1.

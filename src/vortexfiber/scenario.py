@@ -244,7 +244,7 @@ def _make_flow(s: Scenario, spindle: SolidOfRevolution, base: Path | None) -> Fl
         path = base / path
     if not path.is_file():
         raise ConfigError(f"airflow.file = {a.file!r}: file not found ({path.resolve()})")
-    return make_flow("grid", file=str(path))
+    return make_flow("grid", file=str(path), out_of_bounds=a.grid_out_of_bounds)
 
 
 def laid_back_shape(

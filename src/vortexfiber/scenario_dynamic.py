@@ -45,6 +45,7 @@ from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import quat_conj, quat_exp, quat_mul
 from vortexfiber.solvers.dynamic import DynamicSettings, DynamicSolution, solve_dynamic
 from vortexfiber.solvers.newton import NewtonSettings
+from vortexfiber.solvers.status import Status
 
 __all__ = [
     "SETTLE_ANGLE_DEG",
@@ -146,6 +147,8 @@ class _Settled:
         self.p = p
         self.window = settle_time
         self.records: list[tuple[float, np.ndarray, float]] = []
+        #: whether the test has fired (the run ended settled)
+        self.settled = False
 
     def __call__(self, t: float, state: RodState, velocities: np.ndarray) -> str | None:
         if self.window <= 0:
@@ -172,6 +175,7 @@ class _Settled:
         m2 = np.nanmean(a[late][:, covered], axis=0)
         dt1, dt2 = float(np.mean(tr[~late])), float(np.mean(tr[late]))
         if np.all(np.abs(m2 - m1) < SETTLE_ANGLE_DEG) and abs(dt2 - dt1) < SETTLE_TURNS:
+            self.settled = True
             return (
                 f"settled at t = {1e3 * t:.3g} ms: mean wrap angles of the last "
                 f"{1e3 * self.window:.3g} ms within {SETTLE_ANGLE_DEG} deg, and mean turns "
@@ -283,6 +287,14 @@ def solve_dynamic_scenario(
         if not hint:
             raise
         raise SolverError(f"{exc}. {hint}") from None
+    if not settled.settled:
+        # ran to solver.t_end: not an equilibrium, whatever the integrator calls it
+        sol.status = Status.REACHED_T_END
+        if settled.window > 0:
+            sol.message = (
+                f"{sol.message}; not settled by solver.t_end = {sv.t_end:g} s (raise "
+                "solver.t_end, or set solver.settle_time = 0 to run to t_end on purpose)"
+            )
     return _finish(scenario, p, sol, t0, ScenarioRun)
 
 

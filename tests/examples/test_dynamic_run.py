@@ -6,6 +6,8 @@ is tests/verification/test_dynamic_release.py).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import xml.etree.ElementTree as ET
 
@@ -20,26 +22,45 @@ T_END = 1e-4
 
 
 @pytest.fixture(scope="module")
-def dynamic_out(tmp_path_factory):
+def dynamic_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("dynamic") / "out"
-    rc = main(
-        [
-            "run",
-            "-o",
-            str(out),
-            "--quiet",
-            "--set",
-            "solver.mode=dynamic",
-            "--set",
-            "mesh.elements=100",
-            "--set",
-            f"solver.t_end={T_END}",
-            "--set",
-            "solver.output_interval=1e-5",
-        ]
-    )
-    assert rc == 0
-    return out
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        rc = main(
+            [
+                "run",
+                "-o",
+                str(out),
+                "--quiet",
+                "--set",
+                "solver.mode=dynamic",
+                "--set",
+                "mesh.elements=100",
+                "--set",
+                f"solver.t_end={T_END}",
+                "--set",
+                "solver.output_interval=1e-5",
+            ]
+        )
+    return out, rc, stdout.getvalue(), stderr.getvalue()
+
+
+@pytest.fixture(scope="module")
+def dynamic_out(dynamic_run):
+    return dynamic_run[0]
+
+
+def test_unsettled_run_reports_reached_t_end_and_exits_3(dynamic_run):
+    # 0.1 ms is far short of the settled wrap (about 3 ms): not converged
+    out, rc, stdout, stderr = dynamic_run
+    assert rc == 3
+    assert stdout.startswith("reached_t_end: ")
+    assert stderr.startswith("vortexfiber: warning: reached_t_end:") and stderr.count("\n") == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "reached_t_end"
+    assert summary["warnings"][0].startswith("reached_t_end:")
+    assert "not settled by solver.t_end" in summary["message"]
+    assert read_result(out / "result.nc").attrs["status"] == "reached_t_end"
 
 
 def test_dynamic_run_writes_time_series(dynamic_out):

@@ -22,6 +22,6 @@ def test_unknown_case_exit_code() -> None:
         text=True,
         check=False,
     )
-    assert proc.returncode != 0
-    assert "unknown case" in proc.stderr
+    assert proc.returncode == 2  # bad input
+    assert "unknown validation case 'nonsense'" in proc.stderr
     assert "Traceback" not in proc.stderr

@@ -83,7 +83,7 @@ def _everything_set() -> Scenario:
 
 def test_every_key_has_unit_description_and_valid_default():
     keys = schema_keys()
-    assert len(keys) == len(set(keys)) == 87
+    assert len(keys) == len(set(keys)) == 88
     for key in keys:
         spec = field_spec(key)
         assert spec is not None
@@ -638,8 +638,10 @@ def test_scenario_doc_lists_every_key_with_unit_default_and_range():
     for key in schema_keys():
         assert f"| `{key}` |" in doc, key
     assert (
-        "| `fiber.length` | number | m | `0.038` | (0, 0.2] | Fibre (staple) length. Paper: "
-        "viscose 38 mm (sec. 4.1). |"
+        "| `fiber.length` | number | m | `0.038` | same | (0, 0.2] | Fibre (staple) length. "
+        "Paper: viscose 38 mm (sec. 4.1). |"
     ) in doc
-    assert "| `mesh.elements` | integer | - | `100` | [4, 20000] |" in doc
+    # the schema's default beside the default run's (the default preset's) value
+    assert "| `mesh.elements` | integer | - | `100` | `400` | [4, 20000] |" in doc
+    assert "| `mesh.grading` | number | - | `1.0` | `0.15` |" in doc
     assert '"full-angle" (default): 20 and 60 deg are apex (full) angles' in doc

@@ -748,3 +748,71 @@ def test_grid_accepts_any_dim_order(tmp_path: Path) -> None:
     np.testing.assert_array_equal(GridFlow(path).velocity(x), GridFlow(ds).velocity(x))
     # exact in theta (axisymmetric field), 0.5 mm cells in r: within 3 m/s of the analytic field
     np.testing.assert_allclose(GridFlow(ds).velocity(x), SwirlFlow().velocity(x), atol=3.0)
+
+
+# -- walls at and beyond the grid's boundaries (a fibre in penalty contact sits inside them) --
+
+
+def _walled_swirl(tmp_path: Path) -> tuple[GridFlow, Path]:
+    """The swirl on SWIRL_GRID (r up to 3 mm) with the outermost radial layer solid: a casing
+    wall between r = 2.9 mm and 3 mm, the z ends in the air."""
+    ds = sample_to_grid(SwirlFlow(), SWIRL_GRID)
+    r = SWIRL_GRID.axes[0]
+    solid = np.zeros(SWIRL_GRID.shape, dtype=np.int8)
+    solid[r >= r[-1] - 1e-12] = 1
+    ds = make_grid_dataset(
+        SWIRL_GRID,
+        (ds["u_r"].values, ds["u_theta"].values, ds["u_z"].values),
+        solid=solid,
+    )
+    path = write_grid_field(tmp_path / "walled.nc", ds)
+    return GridFlow(path), path
+
+
+def test_grid_point_past_a_wall_gets_zero_velocity(tmp_path: Path) -> None:
+    grid, _ = _walled_swirl(tmp_path)
+    # just past the casing (a fibre in penalty contact), far past it, and in the wall layer
+    x = np.array([[3.0005 * MM, 0.0, 1.0 * MM], [0.0, 5.0 * MM, 2.0 * MM], [3.0 * MM, 0, 0]])
+    u, g = grid.velocity_and_gradient(x)
+    np.testing.assert_array_equal(u[:2], 0.0)
+    np.testing.assert_array_equal(g[:2], 0.0)
+    np.testing.assert_allclose(u[2], 0.0, atol=1e-12)  # on the solid nodes, within round-off
+    np.testing.assert_allclose(grid.solid_fraction(x), 1.0, rtol=1e-12)
+    # inside, half-way into the last cell towards the wall: half the air node's swirl
+    r_in = SWIRL_GRID.axes[0][-2]
+    h = SWIRL_GRID.axes[0][-1] - r_in
+    mid = grid.velocity(np.array([[r_in + 0.5 * h, 0.0, 1.0 * MM]]))
+    air = grid.velocity(np.array([[r_in, 0.0, 1.0 * MM]]))
+    np.testing.assert_allclose(mid, 0.5 * air, rtol=1e-12)
+
+
+def test_grid_point_past_an_open_boundary_names_point_and_options(tmp_path: Path) -> None:
+    grid, path = _walled_swirl(tmp_path)
+    x = np.array([[1.0 * MM, 0.0, 0.0], [1.0 * MM, 0.0, 20.0 * MM]])  # past z = 12 mm (air)
+    with pytest.raises(InputError) as info:
+        grid.velocity(x)
+    msg = str(info.value)
+    assert "1 of 2 points" in msg and "past a boundary in the air" in msg
+    assert "first at (0.001, 0, 0.02) m" in msg and str(path) in msg
+    assert "airflow.grid_out_of_bounds" in msg and "flow import --pad-to-fibre" in msg
+    assert "out_of_bounds='clamp'" not in msg  # no Python argument in a user's hint
+    still = GridFlow(path, out_of_bounds="zero")
+    u = still.velocity(x)
+    np.testing.assert_array_equal(u[1], 0.0)
+    np.testing.assert_allclose(u[0], grid.velocity(x[:1])[0], rtol=1e-12)
+
+
+def test_scenario_key_sets_the_grid_policy(tmp_path: Path) -> None:
+    from vortexfiber.config import apply_overrides, load_preset
+    from vortexfiber.scenario import build_problem
+
+    _, path = _walled_swirl(tmp_path)
+    s = apply_overrides(
+        load_preset(),
+        ["airflow.model=grid", f"airflow.file={path}", "airflow.grid_out_of_bounds=zero",
+         "mesh.elements=10"],
+    )  # fmt: skip
+    flow = build_problem(s).flow
+    assert isinstance(flow, GridFlow) and flow.out_of_bounds == "zero"
+    with pytest.raises(ConfigError, match=r"airflow\.grid_out_of_bounds"):
+        apply_overrides(load_preset(), ["airflow.grid_out_of_bounds=wrap"])

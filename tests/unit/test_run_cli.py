@@ -299,8 +299,8 @@ def test_rerun_replaces_own_files_only(tmp_path, quick_run, fake_solve, capsys) 
     assert n_first == res.solution.positions.shape[0] > 1
     # final state only and no figure: the earlier step files and figure must go
     rc = main(
-        ["run", "-o", str(out), "--quiet", "--set", "output.every_increment=false",
-         "--set", "output.figures=false"]
+        ["run", "-o", str(out), "--quiet", "--overwrite", "--set",
+         "output.every_increment=false", "--set", "output.figures=false"]
     )  # fmt: skip
     assert rc == 0
     assert capsys.readouterr().out.strip() == f"converged: 5 files in {out}"
@@ -322,3 +322,124 @@ def test_no_partial_folder_left_after_success(tmp_path, quick_run, fake_solve) -
     scenario, _ = quick_run
     vf_run.run(scenario, tmp_path, progress=False, echo=None)
     assert not [p for p in os.listdir(tmp_path) if p.startswith(".")]
+
+
+# ------------------------------------------------------------------------------ outputs, statuses
+
+
+def test_report_names_the_final_folder(tmp_path, quick_run, fake_solve) -> None:
+    scenario, _ = quick_run
+    out = tmp_path / "final"
+    vf_run.run(scenario, out, progress=False, echo=None)
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert ".partial-" not in page
+    assert f"<td>{out}</td>" in page
+
+
+def test_output_report_false_writes_no_report(tmp_path, quick_run, fake_solve) -> None:
+    scenario, _ = quick_run
+    scenario = apply_overrides(scenario, ["output.report=false"])
+    out = tmp_path / "out"
+    outputs = vf_run.run(scenario, out, progress=False, echo=None)
+    assert outputs.report is None
+    assert not (out / "report.html").exists()
+    assert "report.html" not in json.loads((out / "summary.json").read_text())["files"]
+
+
+def test_rerun_refused_without_overwrite(tmp_path, capsys, fake_solve) -> None:
+    out = tmp_path / "out"
+    assert main(["run", "-o", str(out), "--quiet"]) == 0
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    capsys.readouterr()
+    rc, stdout, stderr = _run_main(capsys, ["run", "-o", str(out), "--quiet"])
+    assert rc == 2
+    assert stdout == ""
+    assert stderr.count("\n") == 1
+    assert f"output folder {out} holds an earlier run" in stderr and "--overwrite" in stderr
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
+    assert main(["run", "-o", str(out), "--quiet", "--overwrite"]) == 0
+
+
+def test_unrelated_files_do_not_block_a_run(tmp_path, fake_solve) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine", encoding="utf-8")
+    assert main(["run", "-o", str(out), "--quiet"]) == 0
+    assert (out / "notes.txt").read_text(encoding="utf-8") == "mine"
+
+
+def test_stale_partial_folders_are_removed(tmp_path, quick_run, fake_solve) -> None:
+    scenario, _ = quick_run
+    out = tmp_path / "out"
+    out.mkdir()
+    # a writer that is gone: a child process that has exited
+    child = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                           capture_output=True, text=True, check=True)  # fmt: skip
+    dead = out / f".partial-{int(child.stdout)}-abc"
+    (dead / "sub").mkdir(parents=True)
+    (dead / "result.nc").write_bytes(b"half")
+    legacy = out / ".partial-x1y2z3"  # before the pid was in the name
+    legacy.mkdir()
+    alive = out / f".partial-{os.getppid()}-def"  # a live process: left alone
+    alive.mkdir()
+    vf_run.run(scenario, out, progress=False, echo=None)
+    assert not dead.exists() and not legacy.exists()
+    assert alive.is_dir()
+
+
+@pytest.mark.parametrize("where", ["/proc/vortexfiber-out", "readonly"])
+def test_unwritable_out_fails_before_the_solve(tmp_path, capsys, monkeypatch, where) -> None:
+    calls: list[int] = []
+    monkeypatch.setattr(vf_run, "solve_scenario", lambda *a, **k: calls.append(1))
+    if where == "readonly":
+        # root passes every permission test: a file system that refuses a mkdir is what counts
+        target = tmp_path / "ro" / "out"
+        target.parent.mkdir()
+
+        def refuse(*args, **kwargs):
+            raise OSError(30, "Read-only file system")
+
+        monkeypatch.setattr(vf_run.tempfile, "mkdtemp", refuse)
+    else:
+        target = Path(where)
+    rc, stdout, stderr = _run_main(capsys, ["run", "-o", str(target)])
+    assert rc == 2 and stdout == ""
+    assert stderr.count("\n") == 1
+    assert f"cannot write the output folder {target}" in stderr
+    assert calls == []
+    assert not target.exists()
+
+
+def test_penetration_above_its_bound_warns_and_exits_3(tmp_path, capsys, monkeypatch, quick_run):
+    from dataclasses import replace
+
+    _, res = quick_run
+    # The quick solve keeps off the wall (its penetration is 0): what is under test is how the
+    # pipeline reports a result whose penetration exceeds the bound, so its penetration is
+    # set to twice the bound of the same problem.
+    bound = res.problem.allowed_penetration
+    assert res.max_penetration <= bound
+    tight = replace(res, max_penetration=2.0 * bound)
+    monkeypatch.setattr(vf_run, "solve_scenario", lambda *a, **k: tight)
+    out = tmp_path / "out"
+    rc, stdout, stderr = _run_main(capsys, ["run", "-o", str(out)])
+    assert rc == vf_run.WARNING_EXIT_CODE == 3
+    assert stderr.startswith("vortexfiber: warning: penetration:") and stderr.count("\n") == 1
+    assert "warning: penetration:" in stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["penetration_within_bound"] is False
+    assert len(summary["warnings"]) == 1 and "exceeds its bound" in summary["warnings"][0]
+    from vortexfiber.results import read_result
+
+    assert read_result(out / "result.nc").attrs["warnings"] == summary["warnings"][0]
+
+
+def test_validate_unknown_case_exit_2(tmp_path) -> None:
+    from vortexfiber.validation import CASES
+
+    proc = subprocess.run([sys.executable, "-m", "vortexfiber.cli", "validate", "nosuch"],
+                          capture_output=True, text=True, check=False, cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "'nosuch'" in proc.stderr
+    for name in CASES:
+        assert name in proc.stderr

@@ -37,6 +37,28 @@ what you need, in the file or with overrides such as `fiber.length=0.032`.
   that file when it is loaded, and the loaded scenario holds the absolute path (so writing it
   out elsewhere keeps it valid). In a dict or an override a relative path is kept as given,
   that is relative to the working directory.
+- **Two defaults.** The *default* column is the value a key takes when a scenario file leaves
+  it out; the *default run* column is the value in the default preset, which
+  `vortexfiber run` without a scenario file solves (and which `vortexfiber presets show`
+  prints), where it differs ("same" otherwise). The default run uses a finer, graded mesh, for
+  example.
+- **Runs, statuses and exit codes.** `vortexfiber run` exits with 0 when the run is done and
+  clean; 1 when the solve or the writing failed (nothing is written); 2 on bad input, also an
+  output folder that cannot be written or that holds an earlier run (`summary.json`,
+  `result.nc`, ...) without `--overwrite` (nothing is solved); 3 when the results are written
+  with a warning; 130 when interrupted. The `status` in `result.nc`, `summary.json` and the
+  printout is `converged` (a static equilibrium, or a dynamic run that settled) or
+  `reached_t_end` (a dynamic run that ran to `solver.t_end` without settling). The warnings,
+  listed under `warnings` in `summary.json` and `result.nc` and printed on stderr, are: a
+  dynamic run that did not settle although `solver.settle_time > 0` asked it to, and a largest
+  penetration above its bound (`contact.penetration_fraction` of the fibre diameter; the
+  numbers are written, but the contact is softer than asked for).
+- **Grid airflow and walls.** With `airflow.model = "grid"` a point in a solid of the field, or
+  past a grid boundary where the field's outermost nodes are solid (a wall), gets the wall's
+  zero velocity. A point past a boundary in the air is an error naming the point, unless
+  `airflow.grid_out_of_bounds` says otherwise (`"clamp"`: the boundary values, `"zero"`:
+  still air); `vortexfiber flow import --pad-to-fibre` extends an imported field over every
+  point the fibre can reach (docs/cfd.md).
 - **Spindle geometry.** The paper's cone "inclination angles" (20 and 60 deg) are read as full
   apex angles by default (`spindle.reading = "full-angle"`), because the literal reading of its
   eqs. (8)-(9) gives a spindle wider than real nozzles; `"literal"` keeps the equations as
@@ -73,6 +95,10 @@ def schema_markdown() -> str:
 
     One table per section with key, type, unit, default, allowed range or choices, and meaning.
     """
+    from vortexfiber.config.presets import DEFAULT_PRESET, load_preset
+    from vortexfiber.config.schema import get_value
+
+    preset = load_preset(DEFAULT_PRESET)
     parts = [_INTRO]
     for path, cls, description in iter_sections():
         title = f"## `[{path}]`" if path else "## Top level"
@@ -80,14 +106,16 @@ def schema_markdown() -> str:
         parts.append("")
         parts.append(description.strip())
         parts.append("")
-        parts.append("| key | type | unit | default | allowed | meaning |")
-        parts.append("|---|---|---|---|---|---|")
+        parts.append("| key | type | unit | default | default run | allowed | meaning |")
+        parts.append("|---|---|---|---|---|---|---|")
         for name, spec, default in iter_fields(cls):
             key = f"{path}.{name}" if path else name
+            used = get_value(preset, key)
+            run_text = "same" if used == default else _default_text(spec, used)
             parts.append(
                 f"| `{key}` | {_cell(spec.type_text())} | {_cell(spec.unit) or '-'} | "
-                f"{_cell(_default_text(spec, default))} | {_cell(spec.allowed_text())} | "
-                f"{_cell(spec.description)} |"
+                f"{_cell(_default_text(spec, default))} | {_cell(run_text)} | "
+                f"{_cell(spec.allowed_text())} | {_cell(spec.description)} |"
             )
         parts.append("")
         if path == "fiber":

@@ -62,6 +62,7 @@ Material = Literal["viscose", "polyester", "cotton", "custom"]
 SpindlePreset = Literal["paper"]
 SpindleReading = Literal["full-angle", "literal"]
 AirflowModel = Literal["uniform", "swirl", "paper", "grid"]
+GridOutOfBounds = Literal["error", "clamp", "zero"]
 SwirlProfile = Literal["rankine", "lamb-oseen", "burgers", "vatistas"]
 PaperReading = Literal["continuous", "literal"]
 NormalDragLaw = Literal["munson-kaplun", "white", "cotton-1977"]
@@ -888,6 +889,16 @@ class AirflowConfig(_Section):
         "it); from a dict or a --set override a relative path is kept as given, i.e. relative "
         "to the working directory.",
     )
+    grid_out_of_bounds: GridOutOfBounds = field(
+        default="error",
+        metadata=_choice(
+            get_args(GridOutOfBounds),
+            'model = "grid": what a point outside the grid gets where the grid\'s boundary '
+            "there is in the air (past a boundary whose outermost nodes are solid, a wall, it "
+            'always gets the wall\'s zero velocity). "error": stop with a message naming the '
+            'point; "clamp": the velocity at the nearest grid boundary; "zero": still air.',
+        ),
+    )
     uniform_velocity: tuple[float, float, float] = _floats(
         (10.0, 0.0, 0.0),
         "m/s",
@@ -1176,7 +1187,11 @@ class OutputConfig(_Section):
 
     vtk: bool = _flag(True, "Write VTK files of the fibre (for ParaView).")
     figures: bool = _flag(True, "Write figures (PNG).")
-    report: bool = _flag(True, "Write a Markdown report of the run.")
+    report: bool = _flag(
+        True,
+        "Write report.html, the self-contained HTML page of the paper's analysis of the run "
+        "(as 'vortexfiber report' writes it; a few seconds).",
+    )
     every_increment: bool = _flag(
         True,
         "Store the state at every converged load increment of a static solve, not only the "

@@ -35,10 +35,20 @@ Optional variables (same dims as the velocity)
 Interpolation: trilinear in (x, y, z), or in (r, theta, z) on the cylindrical components,
 which are then rotated to Cartesian components with the point's own basis (so an axisymmetric
 field is exact in theta). The gradient is the exact derivative of that interpolant inside each
-cell (it jumps across cell faces). Points outside the grid raise InputError naming the bounds,
-or, with ``out_of_bounds="clamp"``, take the values at the nearest grid coordinate (the
-derivative in a clamped direction is then zero). A cylindrical grid with r[0] > 0 cannot be
-clamped towards the axis (the clamped swirl would be singular there): store the axis instead.
+cell (it jumps across cell faces).
+
+Walls and points outside the grid: a point in a solid gets zero velocity from the solid nodes
+around it. A point outside the grid whose nearest boundary point is in a solid (the
+interpolated solid mask there at least 0.5: the outermost nodes are a wall, such as the casing
+beyond an imported CFD domain) gets the wall's zero velocity (no-slip) and zero gradient, never
+an error: a fibre in penalty contact with a wall always sits slightly inside it. Any other
+point outside the grid is past a boundary in the air; ``out_of_bounds`` decides: ``"error"``
+(the default; ``"raise"`` is the same) raises InputError naming the point, the bounds and the
+options (the scenario key ``airflow.grid_out_of_bounds``, ``flow import --pad-to-fibre``);
+``"clamp"`` takes the values at the nearest grid coordinate (the derivative in a clamped
+direction is then zero); ``"zero"`` gives still air there. A cylindrical grid with r[0] > 0
+cannot be clamped towards the axis (the clamped swirl would be singular there): store the axis
+instead.
 """
 
 from __future__ import annotations
@@ -74,7 +84,10 @@ from vortexfiber.flow.wall import WallSurface
 COORDINATE_SYSTEMS = ("cylindrical", "cartesian")
 GRID_DIMS = {"cylindrical": ("r", "theta", "z"), "cartesian": ("x", "y", "z")}
 GRID_VELOCITY = {"cylindrical": ("u_r", "u_theta", "u_z"), "cartesian": ("u_x", "u_y", "u_z")}
-OUT_OF_BOUNDS = ("raise", "clamp")
+OUT_OF_BOUNDS = ("error", "raise", "clamp", "zero")
+#: A point outside the grid is past a wall where the solid mask at its nearest boundary point is
+#: at least this (a judgement: nearer the solid nodes than the air nodes).
+WALL_FRACTION = 0.5
 #: Identifies files written by :func:`write_grid_field`.
 FORMAT_NAME = "vortexfiber flow field 1"
 
@@ -569,8 +582,10 @@ class GridFlow(BaseFlowField):
     file
         Path of the NetCDF file, or an in-memory :class:`xarray.Dataset` in the same layout.
     out_of_bounds
-        ``"raise"`` (default): InputError naming the grid bounds for points outside;
-        ``"clamp"``: hold the values at the nearest grid coordinate.
+        For points outside the grid past a boundary in the air (past a wall they always get
+        zero velocity; module docstring): ``"error"`` (default; ``"raise"`` is the same):
+        InputError naming the point and the grid bounds; ``"clamp"``: hold the values at the
+        nearest grid coordinate; ``"zero"``: still air.
     density
         Air density, kg/m^3; default the file's ``air_density`` attribute, else 1.2.
     viscosity
@@ -581,11 +596,13 @@ class GridFlow(BaseFlowField):
         self,
         file: str | os.PathLike[str] | xr.Dataset,
         *,
-        out_of_bounds: str = "raise",
+        out_of_bounds: str = "error",
         density: float | None = None,
         viscosity: float | None = None,
     ) -> None:
         check_choice("out_of_bounds", out_of_bounds, OUT_OF_BOUNDS)
+        if out_of_bounds == "raise":
+            out_of_bounds = "error"
         if isinstance(file, xr.Dataset):
             where = "flow field dataset"
             ds = file
@@ -633,8 +650,13 @@ class GridFlow(BaseFlowField):
 
     def _locations(
         self, x: FloatArray
-    ) -> tuple[tuple[_Location, _Location, _Location], tuple[FloatArray, FloatArray, FloatArray]]:
-        """Cell locations of the points and, for the cylindrical layout, (r, cos, sin).
+    ) -> tuple[
+        tuple[_Location, _Location, _Location],
+        tuple[FloatArray, FloatArray, FloatArray],
+        NDArray[np.bool_],
+    ]:
+        """Cell locations of the points, for the cylindrical layout (r, cos, sin), and the
+        points that get zero velocity (past a wall, or ``out_of_bounds = "zero"``).
 
         For the Cartesian layout the second item is (x, y, z), unused.
         """
@@ -649,44 +671,63 @@ class GridFlow(BaseFlowField):
         outside = np.zeros(x.shape[0], dtype=bool)
         for q, ax in zip(qs, lims, strict=True):
             outside |= (q < ax[0]) | (q > ax[-1])
-        if outside.any():
-            near_axis = cyl and bool((qs[0][outside] < self.axes[0][0]).any())
-            if self.out_of_bounds == "raise" or near_axis:
-                first = x[np.argmax(outside)]
-                hint = (
-                    "the grid does not reach the axis, so it cannot be clamped there; store "
-                    "r = 0 in the file"
-                    if near_axis and self.out_of_bounds == "clamp"
-                    else "pass out_of_bounds='clamp' to hold the boundary values"
-                )
-                raise InputError(
-                    f"{int(outside.sum())} of {x.shape[0]} points lie outside the grid of "
-                    f"{self.where} ({self._bounds_text()}); first at "
-                    f"({first[0]:g}, {first[1]:g}, {first[2]:g}) m; {hint}"
-                )
         if not cyl:
             loc = (
                 _locate(self.axes[0], self._inv_h[0], x[:, 0]),
                 _locate(self.axes[1], self._inv_h[1], x[:, 1]),
                 _locate(self.axes[2], self._inv_h[2], x[:, 2]),
             )
-            return loc, (x[:, 0], x[:, 1], x[:, 2])
-        r_axis = self.axes[0]
-        # on the axis itself evaluate a hair off it along theta = 0: the first radial cell is
-        # linear in r with u_r = u_theta = 0 at r = 0, so u / r there is its slope
-        r_eval = np.maximum(r, 1e-12 * r_axis[1]) if r_axis[0] == 0.0 else r
-        loc = (
-            _locate(r_axis, self._inv_h[0], r_eval),
-            _locate_periodic(self.axes[1], np.arctan2(s, c)),
-            _locate(self.axes[2], self._inv_h[2], x[:, 2]),
-        )
-        return loc, (r_eval, c, s)
+            extra: tuple[FloatArray, FloatArray, FloatArray] = (x[:, 0], x[:, 1], x[:, 2])
+        else:
+            r_axis = self.axes[0]
+            # on the axis itself evaluate a hair off it along theta = 0: the first radial cell
+            # is linear in r with u_r = u_theta = 0 at r = 0, so u / r there is its slope
+            r_eval = np.maximum(r, 1e-12 * r_axis[1]) if r_axis[0] == 0.0 else r
+            loc = (
+                _locate(r_axis, self._inv_h[0], r_eval),
+                _locate_periodic(self.axes[1], np.arctan2(s, c)),
+                _locate(self.axes[2], self._inv_h[2], x[:, 2]),
+            )
+            extra = (r_eval, c, s)
+        zero = np.zeros(x.shape[0], dtype=bool)
+        if outside.any():
+            # the solid mask at the nearest boundary point (the locations are clamped)
+            mask, _ = _trilinear(self._data.solid[:, None], self._shape, loc, False)
+            wall = outside & (mask[:, 0] >= WALL_FRACTION)
+            zero |= wall
+            air = outside & ~wall
+            near_axis = cyl and bool((qs[0][air] < self.axes[0][0]).any())
+            policy = self.out_of_bounds
+            if air.any() and (policy == "error" or (policy == "clamp" and near_axis)):
+                first = x[np.argmax(air)]
+                hint = (
+                    "the grid does not reach the axis, so it cannot be clamped there; store "
+                    'r = 0 in the file, or set airflow.grid_out_of_bounds = "zero"'
+                    if policy == "clamp"
+                    else "extend the field over the fibre's reach (vortexfiber flow import "
+                    '--pad-to-fibre), or set airflow.grid_out_of_bounds = "clamp" (the '
+                    'boundary values) or "zero" (still air)'
+                )
+                raise InputError(
+                    f"{int(air.sum())} of {x.shape[0]} points lie outside the grid of "
+                    f"{self.where} ({self._bounds_text()}), past a boundary in the air (not a "
+                    f"wall); first at ({first[0]:g}, {first[1]:g}, {first[2]:g}) m; {hint}"
+                )
+            if policy == "zero":
+                zero |= air
+        return loc, extra, zero
 
     def _evaluate(
         self, x: FloatArray, t: float, gradient: bool
     ) -> tuple[FloatArray, FloatArray | None]:
-        loc, (r, c, s) = self._locations(x)
+        loc, (r, c, s), zero = self._locations(x)
         val, der = _trilinear(self._data.velocity, self._shape, loc, gradient)
+        if zero.any():
+            # past a wall (or still air outside): zero velocity, zero gradient
+            val[zero] = 0.0
+            if der is not None:
+                for d in der:
+                    d[zero] = 0.0
         if self.coordinate_system == "cartesian":
             return val, None if der is None else np.stack(der, axis=2)
         u = cylindrical_to_cartesian(c, s, val[:, 0], val[:, 1], val[:, 2])
@@ -708,14 +749,15 @@ class GridFlow(BaseFlowField):
             have = ", ".join(sorted(self._data.scalars)) or "none"
             raise InputError(f"{self.where} has no variable {name!r}; present: {have}")
         x = as_points(points)
-        loc, _ = self._locations(x)
+        loc, _, _ = self._locations(x)
         val, _ = _trilinear(self._data.scalars[name][:, None], self._shape, loc, False)
         return val[:, 0]
 
     def solid_fraction(self, points: ArrayLike) -> FloatArray:
-        """Trilinearly interpolated solid mask at points (n,): 0 in air, 1 deep in solids."""
+        """Trilinearly interpolated solid mask at points (n,): 0 in air, 1 deep in solids
+        (outside the grid: the mask at the nearest boundary point)."""
         x = as_points(points)
-        loc, _ = self._locations(x)
+        loc, _, _ = self._locations(x)
         val, _ = _trilinear(self._data.solid[:, None], self._shape, loc, False)
         return val[:, 0]
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -101,6 +102,7 @@ def write_report(
     *,
     confidence: float = 0.95,
     echo: Callable[[str], object] | None = None,
+    folder_label: PathLike | None = None,
 ) -> Path:
     """Write the HTML report of a run.
 
@@ -121,6 +123,9 @@ def write_report(
         Confidence level of the intervals and tests. Default 0.95.
     echo : callable, optional
         Called with progress lines (the run's summary for a scenario source).
+    folder_label : path-like, optional
+        The result folder the page names, where it differs from the folder read (``run``
+        writes the report from its staging folder before publishing it).
 
     Returns
     -------
@@ -155,6 +160,8 @@ def write_report(
 
         run(load_scenario(Path(source)), folder, progress=False, echo=echo)
     data = load_result(folder)
+    if folder_label is not None:
+        data = replace(data, folder=Path(folder_label))
     an = analyse(data, angles, confidence=confidence)
 
     name = data.dataset.attrs.get("scenario_name") or "scenario"

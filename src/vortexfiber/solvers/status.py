@@ -14,6 +14,9 @@ class Status(enum.Enum):
     CONVERGED = "converged"
     FAILED = "failed"
     MAX_INCREMENTS = "max_increments"
+    #: a time integration that ran to its end time without meeting its stop test (a dynamic
+    #: scenario run that did not settle within ``solver.t_end``)
+    REACHED_T_END = "reached_t_end"
 
     def __str__(self) -> str:
         return self.value
