@@ -25,7 +25,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	@touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/vortexfiber run -o $(OUT)
+	$(BIN)/vortexfiber run -o $(OUT) --overwrite
 
 test: $(STAMP) lint typecheck browser openfoam
 	$(BIN)/python -m pytest -q --durations=12
