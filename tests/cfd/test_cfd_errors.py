@@ -97,3 +97,60 @@ def test_missing_openfoam_says_how_to_install(monkeypatch, tmp_path) -> None:
     monkeypatch.setattr(of_mod, "DEBIAN_PROJECT_DIR", tmp_path / "absent")
     with pytest.raises(OpenFOAMMissingError, match="apt-get install -y --no-install-recommends"):
         find_openfoam()
+
+
+def _cylinder_csv(path, zero: bool = False):
+    """3000 points of the analytic swirl in a cylinder r <= 2 mm, z in [0, 10] mm."""
+    rng = np.random.default_rng(2)
+    n = 3000
+    r = 2e-3 * np.sqrt(rng.uniform(0, 1, n))
+    th = rng.uniform(0, 2 * np.pi, n)
+    pts = np.column_stack([r * np.cos(th), r * np.sin(th), rng.uniform(0, 10e-3, n)])
+    u = 0.0 * pts if zero else swirl_velocity(pts)
+    np.savetxt(path, np.column_stack([pts, u]), delimiter=",", header="x,y,z,u,v,w", comments="")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("origin", "words"),
+    [
+        # the spindle axis put 2.6 mm off the source's axis: the grid is 99.9 % outside it
+        ("0,0.0026,0", ["% of the grid nodes are solid", "--axis", "--origin"]),
+        # 2.5 mm off: 98 % solid, and no source point in the grid's air (rms "nan" before)
+        ("0,0.0025,0", ["no source point lies in the air of the grid", "--origin"]),
+    ],
+    ids=["solid", "no-check-points"],
+)
+def test_import_that_misses_the_axis_exits_2(tmp_path, cli, origin, words) -> None:
+    src = _cylinder_csv(tmp_path / "cyl.csv")
+    out = tmp_path / "f.nc"
+    rc, stdout, err = cli(
+        ["flow", "import", str(src), "-o", str(out), "--no-spindle", "--origin", origin]
+    )
+    assert rc == 2 and stdout == ""
+    assert err.count("\n") == 1
+    for w in words:
+        assert w in err
+    assert not out.exists() and not out.with_suffix(".png").exists()
+
+
+def test_import_of_an_unsolved_all_zero_field_exits_2(tmp_path, cli) -> None:
+    src = _cylinder_csv(tmp_path / "zero.csv", zero=True)
+    out = tmp_path / "f.nc"
+    rc, _, err = cli(["flow", "import", str(src), "-o", str(out), "--no-spindle"])
+    assert rc == 2 and err.count("\n") == 1
+    assert "every velocity is zero, an unsolved case" in err
+    assert not out.exists()
+
+
+def test_corrupt_field_file_is_named_without_engine_advice(tmp_path, cli) -> None:
+    bad = tmp_path / "broken.nc"
+    bad.write_bytes(b"\x89HDF\r\n not really" + bytes(200))
+    rc, _, err = cli(
+        ["run", "-o", str(tmp_path / "out"), "--set", "airflow.model=grid",
+         "--set", f"airflow.file={bad}"]
+    )  # fmt: skip
+    assert rc == 2 and err.count("\n") == 1
+    assert f"flow field file {bad} is not a readable NetCDF file (" in err
+    assert "engine" not in err and "xarray" not in err
+    assert not (tmp_path / "out").exists()

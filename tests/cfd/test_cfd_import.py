@@ -198,16 +198,36 @@ def _foam_case(case: Path, openfoam, n: int) -> tuple[np.ndarray, float]:
     return centres, float(h.max())
 
 
-def test_openfoam_roundtrip_cell_centres_from_postprocess(tmp_path, m2, openfoam, cli) -> None:
+def _listing(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file and folder under ``folder``: (mtime in ns, size)."""
+    return {
+        str(p.relative_to(folder)): (p.stat().st_mtime_ns, p.stat().st_size)
+        for p in [folder, *folder.rglob("*")]
+    }
+
+
+def test_openfoam_roundtrip_writes_nothing_into_a_read_only_case(
+    tmp_path, m2, openfoam, cli
+) -> None:
     case = tmp_path / "box"
     centres, h = _foam_case(case, openfoam, 16)
     nc = tmp_path / "box.nc"
-    rc, out, err = cli(
-        ["flow", "import", str(case), "-o", str(nc), "--no-spindle", "--r-max", "0.002",
-         "--z-range=-0.001,0.005", "--no-picture"]
-    )  # fmt: skip
+    before = _listing(case)
+    # read-only for everyone; the tests run as root, whom chmod does not stop, so the
+    # listing and the times are compared as well
+    modes = {p: p.stat().st_mode for p in [case, *case.rglob("*")]}
+    for p in modes:
+        p.chmod(modes[p] & ~0o222)
+    try:
+        rc, out, err = cli(
+            ["flow", "import", str(case), "-o", str(nc), "--no-spindle", "--r-max", "0.002",
+             "--z-range=-0.001,0.005", "--no-picture"]
+        )  # fmt: skip
+    finally:
+        for p, mode in modes.items():
+            p.chmod(mode)
     assert rc == 0, err
-    assert (case / "0" / "C").is_file()  # postProcess -func writeCellCentres ran
+    assert _listing(case) == before  # no C, Cx, Cy, Cz, no log in the user's case
     cloud = read_source(case)
     assert np.allclose(cloud.points, centres, atol=1e-12)  # OpenFOAM's centres, exactly
     assert f"{centres.shape[0]} cells" in out
@@ -219,6 +239,37 @@ def test_openfoam_roundtrip_cell_centres_from_postprocess(tmp_path, m2, openfoam
     q = test_points()
     # the kinematic pressure times the air density of the default preset, 1.2 kg/m^3
     assert np.allclose(flow.scalar("p", q), 1.2 * 100.0 * q[:, 2] / HI[2], rtol=1e-6, atol=1e-9)
+
+
+def test_cell_centres_are_openfoams(tmp_path, openfoam) -> None:
+    """The cell centres computed from the mesh equal OpenFOAM's writeCellCentres on a skewed,
+    graded hex mesh (where the vertex mean is not the centroid)."""
+    import shutil
+
+    from vortexfiber.cfd.importers import _poly_mesh, openfoam_cell_centres
+
+    case = tmp_path / "skew"
+    _foam_case(case, openfoam, 4)
+    v = [(0, 0, 0), (3, 0.4, 0), (2.6, 2.2, 0.5), (-0.3, 1.8, 0), (0.2, -0.1, 4),
+         (2.2, 0.3, 3.6), (3.1, 2.9, 4.4), (0.1, 2.1, 3.9)]  # fmt: skip
+    (case / "system" / "blockMeshDict").write_text(
+        "FoamFile { version 2.0; format ascii; class dictionary; object blockMeshDict; }\n"
+        "scale 0.001;\nvertices (" + " ".join(f"({a} {b} {c})" for a, b, c in v) + ");\n"
+        "blocks (hex (0 1 2 3 4 5 6 7) (5 4 6) simpleGrading (3 0.5 2));\nedges ();\n"
+        "boundary ();\ndefaultPatch { name walls; type wall; }\n"
+    )
+    openfoam.run(["blockMesh"], case, tmp_path / "log.blockMesh")
+    ours = openfoam_cell_centres(*_poly_mesh(case))
+    ref = tmp_path / "ref"
+    shutil.copytree(case, ref)
+    for name in ("U", "p"):
+        (ref / "0" / name).unlink()
+    ctrl = ref / "system" / "controlDict"
+    ctrl.write_text(ctrl.read_text() + "writePrecision 17;\n")
+    openfoam.run(["postProcess", "-func", "writeCellCentres", "-time", "0"], ref, ref / "log")
+    theirs = np.asarray(FoamFieldFile(ref / "0" / "C").internal_field, dtype=float)
+    assert ours.shape == theirs.shape == (120, 3)
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-15)
 
 
 def test_axis_map_is_a_proper_rotation() -> None:

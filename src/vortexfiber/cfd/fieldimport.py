@@ -24,7 +24,11 @@ from vortexfiber.flow.base import AIR_DENSITY, AIR_VISCOSITY
 from vortexfiber.flow.grid import GridFlow, write_grid_field
 from vortexfiber.flow.wall import WallSurface
 
-__all__ = ["ImportReport", "import_cloud", "import_field"]
+__all__ = ["MAX_SOLID_FRACTION", "ImportReport", "import_cloud", "import_field"]
+
+#: An import whose grid is more solid than this is refused: the source does not lie round the
+#: spindle axis as the options say (a judgement: real nozzle fields are 20-60 % solid).
+MAX_SOLID_FRACTION = 0.99
 
 
 @dataclass(frozen=True)
@@ -169,6 +173,11 @@ def import_cloud(
     path = Path(out)
     if path.suffix.lower() != ".nc":
         raise InputError(f"output file {path}: must end in .nc (a NetCDF grid field)")
+    if not np.any(cloud.velocity):
+        raise InputError(
+            f"{cloud.source}: every velocity is zero, an unsolved case (run the solver first, "
+            "e.g. vortexfiber cfd run CASE, or give --time of a solved time)"
+        )
     spec = default_grid(
         cloud, n_theta=n_theta, r_max=r_max, z_range=z_range, spacing=spacing, extend_to=extend_to
     )
@@ -195,10 +204,11 @@ def import_cloud(
         air_viscosity=air_viscosity,
     )
     solid_fraction = float(np.asarray(ds["solid"].values).mean())
-    if solid_fraction >= 1.0:
+    if solid_fraction > MAX_SOLID_FRACTION:
         raise InputError(
-            f"{cloud.source}: every grid node is solid or outside the source's domain; check "
-            "the length unit, the axis and the origin options"
+            f"{cloud.source}: {100 * solid_fraction:.2f} % of the grid nodes are solid or "
+            "outside the source's domain (the source does not lie round the spindle axis); "
+            "check --axis, --origin and --length-unit"
         )
     flow = GridFlow(ds)
     lo_r, hi_r = spec.axes[0][0], spec.axes[0][-1]
@@ -208,11 +218,14 @@ def import_cloud(
     if idx.size:
         air = flow.solid_fraction(pts[idx]) == 0.0
         idx = idx[air]
-    if idx.size:
-        dev = np.linalg.norm(flow.velocity(pts[idx]) - u[idx], axis=1)
-        rms, dmax = float(np.sqrt(np.mean(dev**2))), float(dev.max())
-    else:
-        rms = dmax = float("nan")
+    if not idx.size:
+        raise InputError(
+            f"{cloud.source}: no source point lies in the air of the grid, so the field cannot "
+            "be checked against it (a wrong axis or origin?); check --axis, --origin, "
+            "--length-unit, --r-max and --z-range"
+        )
+    dev = np.linalg.norm(flow.velocity(pts[idx]) - u[idx], axis=1)
+    rms, dmax = float(np.sqrt(np.mean(dev**2))), float(dev.max())
     path.parent.mkdir(parents=True, exist_ok=True)
     write_grid_field(path, ds)
     pic = None

@@ -31,6 +31,7 @@ __all__ = [
     "VELOCITY_UNITS",
     "PointCloud",
     "SourceFrame",
+    "openfoam_cell_centres",
     "read_csv",
     "read_openfoam",
     "read_source",
@@ -191,8 +192,9 @@ def read_openfoam(
 
     Notes
     -----
-    Cell centres come from the time's ``C`` file if present, else from OpenFOAM's
-    ``postProcess -func writeCellCentres`` (which needs OpenFOAM; foamlib reads the result).
+    Nothing is written into the case (it may be read-only). Cell centres are computed from the
+    mesh (:func:`openfoam_cell_centres`, OpenFOAM's own construction), or taken from the
+    time's ``C`` file where one is present.
     """
     foamlib = _require("foamlib", "OpenFOAM cases")
     FoamFieldFile = foamlib.FoamFieldFile
@@ -241,12 +243,14 @@ def read_openfoam(
                 f"OpenFOAM case {case}: cannot read {tdir.name}/{name}: {exc}"
             ) from None
 
-    if not (tdir / "C").is_file():
-        _write_cell_centres(case, tdir.name)
-    centres = np.asarray(load("C").internal_field, dtype=float)
+    mesh_parts = _poly_mesh(case)
+    if (tdir / "C").is_file():
+        centres = np.asarray(load("C").internal_field, dtype=float)
+    else:
+        centres = openfoam_cell_centres(*mesh_parts)
     n = centres.shape[0] if centres.ndim == 2 else 0
     if n == 0:
-        raise InputError(f"OpenFOAM case {case}: no cell centres in {tdir.name}/C")
+        raise InputError(f"OpenFOAM case {case}: no cells in its mesh")
 
     def cell_values(name: str, width: int) -> FloatArray:
         arr = np.asarray(load(name).internal_field, dtype=float)
@@ -273,11 +277,15 @@ def read_openfoam(
         density,
         source=f"OpenFOAM case {case.resolve()}, time {tdir.name}, {n} cells",
         kind="cell centres",
-        cells=_poly_mesh_cells(case, centres),
+        cells=_poly_mesh_cells(case, centres, mesh_parts),
     )
 
 
-def _poly_mesh_cells(case: Path, centres: FloatArray) -> SourceCells:
+_MeshParts = tuple[FloatArray, list[np.ndarray], np.ndarray, np.ndarray]
+
+
+def _poly_mesh(case: Path) -> _MeshParts:
+    """(points, faces, owner, neighbour) of a case's constant/polyMesh (read, never written)."""
     FoamFile = _require("foamlib", "OpenFOAM cases").FoamFile
 
     mesh = case / "constant" / "polyMesh"
@@ -287,38 +295,83 @@ def _poly_mesh_cells(case: Path, centres: FloatArray) -> SourceCells:
             parts[name] = FoamFile(mesh / name)[None]
         except Exception as exc:  # foamlib's parse errors
             raise InputError(f"OpenFOAM case {case}: cannot read polyMesh/{name}: {exc}") from None
-    owner = np.asarray(parts["owner"], dtype=np.int64)
+    return (
+        np.asarray(parts["points"], dtype=float).reshape(-1, 3),
+        [np.asarray(f, dtype=np.int64) for f in parts["faces"]],
+        np.asarray(parts["owner"], dtype=np.int64),
+        np.asarray(parts["neighbour"], dtype=np.int64),
+    )
+
+
+def _poly_mesh_cells(case: Path, centres: FloatArray, parts: _MeshParts) -> SourceCells:
+    points, faces, owner, neighbour = parts
     n_cells = int(owner.max()) + 1 if owner.size else 0
     if n_cells != centres.shape[0]:
         raise InputError(
             f"OpenFOAM case {case}: the mesh has {n_cells} cells but the fields {centres.shape[0]}"
             " values (a moved or changed mesh? the time's own polyMesh is not read)"
         )
-    return openfoam_cells(
-        np.asarray(parts["points"], dtype=float),
-        list(parts["faces"]),
-        owner,
-        np.asarray(parts["neighbour"], dtype=np.int64),
-        centres,
-    )
+    return openfoam_cells(points, faces, owner, neighbour, centres)
 
 
-def _write_cell_centres(case: Path, time: str) -> None:
-    from vortexfiber.cfd.openfoam import OpenFOAMMissingError, find_openfoam
+def _face_centres_and_areas(
+    points: FloatArray, faces: list[np.ndarray]
+) -> tuple[FloatArray, FloatArray]:
+    """Face centres and area vectors as OpenFOAM computes them (primitiveMeshFaceCentresAndAreas):
+    a triangle has its centroid; a polygon is split into triangles about its vertex mean, and its
+    centre is their area-weighted centroid, its area vector half the sum of their normals."""
+    n_f = len(faces)
+    centre = np.empty((n_f, 3))
+    area = np.empty((n_f, 3))
+    sizes = np.array([len(f) for f in faces])
+    for size in np.unique(sizes):
+        ids = np.flatnonzero(sizes == size)
+        xyz = points[np.array([faces[i] for i in ids])]  # (m, size, 3)
+        if size == 3:
+            centre[ids] = xyz.mean(axis=1)
+            area[ids] = 0.5 * np.cross(xyz[:, 1] - xyz[:, 0], xyz[:, 2] - xyz[:, 0])
+            continue
+        mean = xyz.mean(axis=1)
+        nxt = np.roll(xyz, -1, axis=1)
+        c = xyz + nxt + mean[:, None, :]
+        n = np.cross(nxt - xyz, mean[:, None, :] - xyz)
+        a = np.linalg.norm(n, axis=2)
+        sum_a = a.sum(axis=1)
+        sum_ac = (a[..., None] * c).sum(axis=1)
+        ok = sum_a > 1e-300
+        centre[ids] = np.where(
+            ok[:, None], sum_ac / (3.0 * np.where(ok, sum_a, 1.0))[:, None], mean
+        )
+        area[ids] = 0.5 * n.sum(axis=1)
+    return centre, area
 
-    try:
-        of = find_openfoam()
-    except OpenFOAMMissingError as exc:
-        raise InputError(
-            f"OpenFOAM case {case}: its cell centres are not written ({time}/C) and OpenFOAM "
-            f"is needed to compute them ({exc}); or write them elsewhere with 'postProcess "
-            "-func writeCellCentres -latestTime'"
-        ) from None
-    of.run(
-        ["postProcess", "-func", "writeCellCentres", "-time", time],
-        case,
-        case / "log.writeCellCentres",
-    )
+
+def openfoam_cell_centres(
+    points: FloatArray, faces: list[np.ndarray], owner: np.ndarray, neighbour: np.ndarray
+) -> FloatArray:
+    """Cell centres (n_c, 3) of a polyMesh as OpenFOAM computes them (the volume-weighted
+    centroids of the face pyramids about the mean of the cell's face centres,
+    primitiveMeshCellCentresAndVols): what ``postProcess -func writeCellCentres`` writes, without
+    writing anything into the case."""
+    fc, fa = _face_centres_and_areas(points, faces)
+    n_c = int(owner.max()) + 1 if owner.size else 0
+    n_int = neighbour.shape[0]
+    cells = np.concatenate([owner, neighbour])
+    face_of = np.concatenate([np.arange(owner.shape[0]), np.arange(n_int)])
+    count = np.bincount(cells, minlength=n_c).astype(float)
+    est = np.zeros((n_c, 3))
+    np.add.at(est, cells, fc[face_of])
+    est /= np.maximum(count, 1.0)[:, None]
+    # 3 x pyramid volume (positive for a face pointing out of its cell) and pyramid centroid
+    sign = np.concatenate([np.ones(owner.shape[0]), -np.ones(n_int)])
+    vol3 = sign * np.einsum("fi,fi->f", fa[face_of], fc[face_of] - est[cells])
+    pc = 0.75 * fc[face_of] + 0.25 * est[cells]
+    acc = np.zeros((n_c, 3))
+    np.add.at(acc, cells, vol3[:, None] * pc)
+    vol = np.zeros(n_c)
+    np.add.at(vol, cells, vol3)
+    ok = np.abs(vol) > 1e-300
+    return np.where(ok[:, None], acc / np.where(ok, vol, 1.0)[:, None], est)
 
 
 # -- VTK -----------------------------------------------------------------------------------

@@ -106,7 +106,10 @@ class _KnnFit:
             idx = np.where(missing, 0, idx)
             d = np.where(missing, 0.0, d)
             outside[a:b] = missing[:, 0] | (d[:, 0] > OUTSIDE_FACTOR * self.spacing[idx[:, 0]])
-            h = d.max(axis=1, keepdims=True) * 1.0001 + 1e-300
+            h = d.max(axis=1, keepdims=True) * 1.0001
+            # a node with no source point within the bound (all slots missing, flagged outside)
+            # gets a unit scale, so that its offsets stay finite
+            h = np.where(h > 0.0, h, 1.0)
             w = np.where(missing, 0.0, (1.0 - (d / h) ** 2) ** 2)
             w[:, 0] = np.where(missing[:, 0], 1.0, w[:, 0])
             dx = (self.coords[idx] - q[a:b, None, :]) / h[:, :, None]
@@ -173,8 +176,9 @@ def default_grid(
     z0, z1 = (float(ext[:, 2].min()), float(ext[:, 2].max())) if z_range is None else z_range
     if not (rmax > 0.0 and z1 > z0):
         raise InputError(
-            f"the grid needs r_max > 0 and z_max > z_min; got r_max = {rmax:g} m, z in "
-            f"[{z0:g}, {z1:g}] m (are all source points on the axis or in one z plane?)"
+            f"the grid needs an outer radius > 0 and z_max > z_min; got r_max = {rmax:g} m, z in "
+            f"[{z0:g}, {z1:g}] m (are all source points on the axis or in one z plane? check "
+            "--axis, --origin and --length-unit, or give --r-max and --z-range)"
         )
     if spacing is None:
         d, _ = cKDTree(pts).query(pts, k=2)
@@ -183,7 +187,7 @@ def default_grid(
             raise InputError(f"{cloud.source}: all points coincide")
         spacing = 0.75 * float(np.median(nn))
     if not spacing > 0.0:
-        raise InputError(f"grid spacing must be > 0 m, got {spacing!r}")
+        raise InputError(f"--spacing {spacing!r}: the grid spacing must be > 0")
     nr = math.ceil(rmax / spacing) + 1
     nz = math.ceil((z1 - z0) / spacing) + 1
     shrink = math.sqrt(max(1.0, nr * nz * n_theta / max_nodes))
@@ -241,7 +245,7 @@ def resample(
         :func:`vortexfiber.flow.make_grid_dataset` (so validated).
     """
     if n_average < 1:
-        raise InputError(f"n_average must be >= 1, got {n_average}")
+        raise InputError(f"--average {n_average}: must be >= 1 (angles of the azimuthal mean)")
     values = [cloud.velocity]
     has_p, has_rho = cloud.pressure is not None, cloud.density is not None
     cyl = spec.coordinate_system == "cylindrical"

@@ -364,10 +364,24 @@ def read_grid_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     if not p.is_file():
         raise InputError(f"flow field file {p} does not exist")
     try:
-        with xr.open_dataset(p) as ds:
+        # the engine named, so that a file that is not NetCDF gets netCDF4's reason, not
+        # xarray's advice on installing IO backends
+        with xr.open_dataset(p, engine="netcdf4") as ds:
             return ds.load()
     except (OSError, ValueError, RuntimeError, KeyError) as exc:
-        raise InputError(f"cannot read flow field file {p} as NetCDF: {exc}") from None
+        raise InputError(
+            f"flow field file {p} is not a readable NetCDF file ({_reason(exc)})"
+        ) from None
+
+
+def _reason(exc: BaseException) -> str:
+    """A short reason from a reader's exception: its first line, without the file name that
+    the message already gives."""
+    if isinstance(exc, OSError) and exc.strerror:
+        text = str(exc.strerror)
+    else:
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return text.split(": '")[0].rstrip(":. ") or type(exc).__name__
 
 
 @dataclass(frozen=True, eq=False)
