@@ -50,6 +50,7 @@ there is any (the files are written all the same).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -252,6 +253,15 @@ def _check_out(out: Path, overwrite: bool = True) -> None:
         probe = probe.parent
     if not probe.is_dir():
         raise InputError(f"cannot create output folder {out}: {probe} is not a folder")
+    if not overwrite and out.is_dir():
+        earlier = sorted(p.name for p in out.iterdir() if _is_run_file(p.name))
+        if earlier:
+            shown = ", ".join(earlier[:3]) + (", ..." if len(earlier) > 3 else "")
+            raise InputError(
+                f"output folder {out} holds an earlier run ({shown}); give --overwrite to "
+                "replace it, or another -o"
+            )
+    times = probe.stat()
     try:
         # root passes os.access everywhere, and /proc or a read-only mount refuse a mkdir all
         # the same: try it
@@ -262,14 +272,10 @@ def _check_out(out: Path, overwrite: bool = True) -> None:
             f"cannot write the output folder {out}: {probe} is not writable ({why}); choose "
             "another -o"
         ) from None
-    if not overwrite and out.is_dir():
-        earlier = sorted(p.name for p in out.iterdir() if _is_run_file(p.name))
-        if earlier:
-            shown = ", ".join(earlier[:3]) + (", ..." if len(earlier) > 3 else "")
-            raise InputError(
-                f"output folder {out} holds an earlier run ({shown}); give --overwrite to "
-                "replace it, or another -o"
-            )
+    # the probe leaves the folder as it was, its times too (a run that then fails on bad
+    # input has touched nothing)
+    with contextlib.suppress(OSError):
+        os.utime(probe, ns=(times.st_atime_ns, times.st_mtime_ns))
 
 
 def _pid_alive(pid: int) -> bool:

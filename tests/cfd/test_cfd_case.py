@@ -127,6 +127,43 @@ def test_fibre_run_on_the_imported_field_converges(nozzle_run, field_file, cli, 
     )
 
 
+def test_import_without_padding_marks_the_casing_as_a_wall(nozzle_run, cli, tmp_path) -> None:
+    """`flow import` of the solved case without --pad-to-fibre: the casing (wall patches at the
+    mesh's outer radius) gets a solid layer beyond the grid's edge, so a fibre pressed into it
+    meets zero air velocity and no error; past the exhaust end (an open patch) the error names
+    the point and the options. The case is only read."""
+    from vortexfiber.errors import InputError
+
+    case = nozzle_run["case"]
+    before = {
+        str(p.relative_to(case)): (p.stat().st_mtime_ns, p.stat().st_size)
+        for p in [case, *case.rglob("*")]
+    }
+    nc = tmp_path / "nopad.nc"
+    rc, out, err = cli(["flow", "import", str(case), "-o", str(nc), "--no-picture"])
+    assert rc == 0, err
+    assert "walls of the source beyond the grid's r_max" in out
+    after = {
+        str(p.relative_to(case)): (p.stat().st_mtime_ns, p.stat().st_size)
+        for p in [case, *case.rglob("*")]
+    }
+    assert after == before  # no cell-centre files, no logs in the case
+    flow = GridFlow(nc)
+    r1 = flow.bounds["r"][1]
+    z0, z1 = flow.bounds["z"]
+    # the outermost radial nodes are solid; points 1 um and 1 mm past them: zero, no error
+    assert flow.solid_fraction(np.array([[r1, 0.0, 0.5 * (z0 + z1)]]))[0] == 1.0
+    x = np.array([[r1 + 1e-6, 0.0, 0.5 * (z0 + z1)], [0.0, r1 + 1e-3, z1 - 1e-4]])
+    u, g = flow.velocity_and_gradient(x)
+    np.testing.assert_array_equal(u, 0.0)
+    np.testing.assert_array_equal(g, 0.0)
+    with pytest.raises(InputError) as info:
+        flow.velocity(np.array([[1e-3, 0.0, z1 + 1e-3]]))
+    msg = str(info.value)
+    assert "past a boundary in the air" in msg and "--pad-to-fibre" in msg
+    assert "airflow.grid_out_of_bounds" in msg
+
+
 def test_jets_follow_the_swirl_direction(tmp_path) -> None:
     """The jets' sense is airflow.swirl.swirl_direction (built only, not run)."""
     s = apply_overrides(load_preset(), ["airflow.swirl.swirl_direction=-1"])

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from vortexfiber.cfd.importers import PointCloud, SourceFrame, read_source
-from vortexfiber.cfd.resample import default_grid, resample
+from vortexfiber.cfd.resample import default_grid, resample, wall_sides
 from vortexfiber.errors import InputError
 from vortexfiber.flow.base import AIR_DENSITY, AIR_VISCOSITY
 from vortexfiber.flow.grid import GridFlow, write_grid_field
@@ -54,6 +54,7 @@ class ImportReport:
     file: Path
     picture: Path | None
     seconds: float
+    wall_sides: tuple[str, ...] = ()
 
     def text(self) -> str:
         """The summary the command line prints."""
@@ -77,7 +78,13 @@ class ImportReport:
             f"{self.grid_z[1] * 1e3:.4g}] mm; spacing dr {self.spacing[0] * 1e3:.3g} mm, "
             f"dz {self.spacing[1] * 1e3:.3g} mm",
             f"  solid nodes: {100 * self.solid_fraction:.1f} % ({self.wall}; and outside the "
-            "source's domain)",
+            "source's domain)"
+            + (
+                f"; walls of the source beyond the grid's {', '.join(self.wall_sides)} (a point "
+                "past them gets zero velocity)"
+                if self.wall_sides
+                else ""
+            ),
             f"  check at {self.checked_points} source points in the air: grid field minus "
             f"source rms {self.deviation_rms:.3g} m/s ({100 * self.deviation_rms / scale:.2g} % "
             f"of the largest speed), max {self.deviation_max:.3g} m/s"
@@ -181,6 +188,12 @@ def import_cloud(
     spec = default_grid(
         cloud, n_theta=n_theta, r_max=r_max, z_range=z_range, spacing=spacing, extend_to=extend_to
     )
+    ext = cloud.cells.points if cloud.cells is not None else cloud.points
+    sides = wall_sides(
+        cloud,
+        float(np.hypot(ext[:, 0], ext[:, 1]).max()) if r_max is None else None,
+        (float(ext[:, 2].min()), float(ext[:, 2].max())) if z_range is None else None,
+    )
     pts, u = cloud.points, cloud.velocity
     r = np.hypot(pts[:, 0], pts[:, 1])
     on_axis = r == 0.0
@@ -260,4 +273,5 @@ def import_cloud(
         file=path,
         picture=pic,
         seconds=time.perf_counter() - t0,
+        wall_sides=sides,
     )

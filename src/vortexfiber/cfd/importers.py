@@ -8,6 +8,7 @@ downstream, spindle tip at the origin), after the unit and axis options of
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
@@ -65,6 +66,10 @@ class PointCloud:
     cells
         The source mesh's cells, if it has convex volume cells (where the values lie is then
         known exactly, :mod:`vortexfiber.cfd.cells`); None for a bare point cloud.
+    boundary
+        The mesh's boundary faces on walls and on open patches (inlets, outlets), each (n, 6):
+        face centre (m) and outward unit normal, where the source knows them (an OpenFOAM
+        case); None otherwise.
     """
 
     points: FloatArray
@@ -74,6 +79,7 @@ class PointCloud:
     source: str = ""
     kind: str = "points"
     cells: SourceCells | None = None
+    boundary: tuple[FloatArray, FloatArray] | None = None
 
     def __post_init__(self) -> None:
         n = self.points.shape[0]
@@ -146,7 +152,14 @@ class SourceFrame:
         if p is not None and not si_lengths:
             p = p * PRESSURE_UNITS[self.pressure_unit]
         cells = None if cloud.cells is None else cloud.cells.transformed(rot, scale, origin)
-        return PointCloud(pts, vel, p, cloud.density, cloud.source, cloud.kind, cells)
+        boundary = None
+        if cloud.boundary is not None:
+            wall, open_ = (
+                np.column_stack([(b[:, :3] * scale - origin) @ rot.T, b[:, 3:] @ rot.T])
+                for b in cloud.boundary
+            )
+            boundary = (wall, open_)
+        return PointCloud(pts, vel, p, cloud.density, cloud.source, cloud.kind, cells, boundary)
 
 
 def _require(module: str, what: str) -> Any:
@@ -278,7 +291,35 @@ def read_openfoam(
         source=f"OpenFOAM case {case.resolve()}, time {tdir.name}, {n} cells",
         kind="cell centres",
         cells=_poly_mesh_cells(case, centres, mesh_parts),
+        boundary=_boundary_faces(case, mesh_parts),
     )
+
+
+def _boundary_faces(case: Path, parts: _MeshParts) -> tuple[FloatArray, FloatArray] | None:
+    """Centres and outward unit normals (n, 6) of the boundary faces on patches of type wall,
+    and on the other patches (None if constant/polyMesh/boundary cannot be read: then no grid
+    side is taken as a wall)."""
+    FoamFile = _require("foamlib", "OpenFOAM cases").FoamFile
+
+    try:
+        patches = FoamFile(case / "constant" / "polyMesh" / "boundary")[None]
+        spans = [
+            (str(d.get("type", "patch")), int(d["startFace"]), int(d["nFaces"]))
+            for _, d in patches  # type: ignore[misc]
+        ]
+    except Exception:  # foamlib's parse errors, an odd layout: no walls known
+        return None
+    points, faces, _, _ = parts
+    wall_ids = [np.arange(a, a + n) for t, a, n in spans if t == "wall" and n > 0]
+    open_ids = [np.arange(a, a + n) for t, a, n in spans if t not in ("wall", "empty") and n > 0]
+    ids = np.concatenate([*wall_ids, *open_ids]) if wall_ids or open_ids else np.zeros(0, int)
+    table = np.zeros((0, 6))
+    if ids.size:
+        centres, areas = _face_centres_and_areas(points, [faces[i] for i in ids])
+        norm = np.linalg.norm(areas, axis=1)
+        table = np.column_stack([centres, areas / np.where(norm > 0, norm, 1.0)[:, None]])
+    n_wall = sum(len(w) for w in wall_ids)
+    return table[:n_wall], table[n_wall:]
 
 
 _MeshParts = tuple[FloatArray, list[np.ndarray], np.ndarray, np.ndarray]
@@ -409,10 +450,16 @@ def read_vtk(
         raise InputError(f"VTK file {f}: not found")
     if data not in ("auto", "point", "cell"):
         raise InputError(f"data {data!r}: allowed 'auto', 'point', 'cell'")
+    said = io.StringIO()
     try:
-        mesh = meshio.read(f)
-    except Exception as exc:  # meshio raises many kinds of errors for bad files
-        raise InputError(f"VTK file {f}: cannot read it ({type(exc).__name__}: {exc})") from None
+        # meshio prints its reader's error and calls sys.exit on a file it cannot read: keep
+        # its words for the one-line message instead
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mesh = meshio.read(f)
+    except (Exception, SystemExit) as exc:  # meshio raises many kinds of errors for bad files
+        words = " ".join(line.strip() for line in said.getvalue().splitlines() if line.strip())
+        why = words or f"{type(exc).__name__}: {exc}"
+        raise InputError(f"VTK file {f}: cannot read it ({why})") from None
 
     def find(table: Mapping[str, Any], wanted: str | None, names: tuple[str, ...], width: int):
         if wanted is not None:

@@ -33,7 +33,15 @@ from vortexfiber.flow.base import AIR_DENSITY, AIR_VISCOSITY, FloatArray
 from vortexfiber.flow.grid import GridSpec, make_grid_dataset
 from vortexfiber.flow.wall import WallSurface
 
-__all__ = ["NEIGHBOURS_2D", "NEIGHBOURS_3D", "OUTSIDE_FACTOR", "default_grid", "resample"]
+__all__ = [
+    "NEIGHBOURS_2D",
+    "NEIGHBOURS_3D",
+    "OUTSIDE_FACTOR",
+    "SIDE_TOLERANCE",
+    "default_grid",
+    "resample",
+    "wall_sides",
+]
 
 #: Neighbours of the least-squares fit in 3D and in the meridian plane.
 NEIGHBOURS_3D = 16
@@ -164,9 +172,13 @@ def default_grid(
     ``z_range``; a mesh source's range is that of its mesh points), spacing (m) default
     0.75 x the median nearest-neighbour distance of the
     source points (their smallest cell size), widened to stay within ``max_nodes``.
-    ``extend_to = (r, z_min, z_max)`` (m) adds nodes with doubling spacings out to that
-    extent: beyond the source they are solid (still air), so that a fibre whose tail leaves
-    the CFD domain (the fibre model knows no nozzle walls but the spindle) stays in the grid.
+    Where the source's boundary at the grid's outer radius or at a z end is a wall (every
+    boundary face there is on a wall patch: :func:`wall_sides`; an OpenFOAM case's casing), one
+    more node one spacing beyond marks the wall: it is outside the source, so solid, and a point
+    past that side of the grid gets the wall's zero velocity (:class:`~vortexfiber.flow.grid.
+    GridFlow`). ``extend_to = (r, z_min, z_max)`` (m) adds nodes with doubling spacings out to
+    that extent: beyond the source they are solid (still air), so that a fibre whose tail
+    leaves the CFD domain stays in the grid.
     """
     pts = cloud.points
     # a mesh source extends to its cells' outer faces, a point cloud to its points
@@ -195,12 +207,63 @@ def default_grid(
     nz = max(3, min(1600, math.ceil(nz / shrink)))
     r_axis = np.linspace(0.0, rmax, nr)
     z_axis = np.linspace(z0, z1, nz)
+    dr, dz = r_axis[1] - r_axis[0], z_axis[1] - z_axis[0]
+    walls = wall_sides(
+        cloud, rmax if r_max is None else None, (z0, z1) if z_range is None else None
+    )
+    if "r_max" in walls:
+        r_axis = np.append(r_axis, rmax + dr)
+    if "z_min" in walls:
+        z_axis = np.insert(z_axis, 0, z0 - dz)
+    if "z_max" in walls:
+        z_axis = np.append(z_axis, z1 + dz)
     if extend_to is not None:
         re, ze0, ze1 = (float(v) for v in extend_to)
-        r_axis = np.concatenate([r_axis, _growing(rmax, re, r_axis[1] - r_axis[0])])
-        dz = z_axis[1] - z_axis[0]
-        z_axis = np.concatenate([-_growing(-z0, -ze0, dz)[::-1], z_axis, _growing(z1, ze1, dz)])
+        r_axis = np.concatenate([r_axis, _growing(float(r_axis[-1]), re, dr)])
+        lo, hi = float(z_axis[0]), float(z_axis[-1])
+        z_axis = np.concatenate([-_growing(-lo, -ze0, dz)[::-1], z_axis, _growing(hi, ze1, dz)])
     return GridSpec.cylindrical(r_axis, z_axis, n_theta)
+
+
+#: Boundary faces that face a grid side (outward normal within about 45 deg of the side's) and
+#: lie within this fraction of the source's extent of it belong to that side.
+SIDE_TOLERANCE = 0.05
+
+
+def wall_sides(
+    cloud: PointCloud, r_edge: float | None, z_edges: tuple[float, float] | None
+) -> tuple[str, ...]:
+    """The grid sides ("r_max", "z_min", "z_max") at the source's extent where every boundary
+    face of the source that faces that side (outward normal within about 45 deg of the
+    side's) and lies within ``SIDE_TOLERANCE`` of the extent is on a wall patch (the sides
+    given as None are the user's, not the source's extent, and are never walls). Empty for a
+    source that does not know its patches (VTK, CSV)."""
+    if cloud.boundary is None:
+        return ()
+    wall, open_ = cloud.boundary
+    ext = cloud.cells.points if cloud.cells is not None else cloud.points
+    size = float(np.ptp(ext, axis=0).max())
+    tol = SIDE_TOLERANCE * size
+    sides = []
+    checks: list[tuple[str, Any]] = []
+
+    def radial(c: FloatArray) -> FloatArray:
+        r = np.hypot(c[:, 0], c[:, 1])
+        return np.asarray((c[:, 0] * c[:, 3] + c[:, 1] * c[:, 4]) / np.where(r > 0, r, 1.0))
+
+    if r_edge is not None:
+        edge = r_edge
+        checks.append(
+            ("r_max", lambda c: (np.hypot(c[:, 0], c[:, 1]) >= edge - tol) & (radial(c) > 0.7))
+        )
+    if z_edges is not None:
+        z_lo, z_hi = z_edges
+        checks.append(("z_min", lambda c: (c[:, 2] <= z_lo + tol) & (c[:, 5] < -0.7)))
+        checks.append(("z_max", lambda c: (c[:, 2] >= z_hi - tol) & (c[:, 5] > 0.7)))
+    for name, near in checks:
+        if np.any(near(wall)) and not np.any(near(open_)):
+            sides.append(name)
+    return tuple(sides)
 
 
 def _growing(start: float, end: float, h: float) -> FloatArray:
