@@ -111,8 +111,8 @@ def test_fibre_run_on_the_imported_field_converges(nozzle_run, field_file, cli, 
     air_rate = float((ut / r.where(r > 0)).max())  # the air's largest angular velocity, rad/s
     ds.close()
     assert 0.0 < omega < air_rate  # the jets' sense (swirl_direction = +1)
-    # honest bookkeeping: the fibre model has no contact with the casing, so part of the tail
-    # leaves the CFD domain into the still air that pads the grid (docs/cfd.md, limitations)
+    # bookkeeping: how much of the fibre lies in the computed air (the rest on the walls and in
+    # the still air that pads the grid; docs/cfd.md)
     res = xr.open_dataset(out / "result.nc")
     x = res["position"].isel({res["position"].dims[0]: -1}).values
     res.close()
@@ -157,8 +157,13 @@ def test_import_without_padding_marks_the_casing_as_a_wall(nozzle_run, cli, tmp_
     u, g = flow.velocity_and_gradient(x)
     np.testing.assert_array_equal(u, 0.0)
     np.testing.assert_array_equal(g, 0.0)
+    # 1 mm past the exhaust, in its annulus (air at the grid's last z): an open boundary
+    ds = xr.open_dataset(nc)
+    last = ds["solid"].isel(theta=0).transpose("r", "z").values[:, -1]
+    r_air = ds["r"].values[(last == 0) & (ds["r"].values > 2e-3)]
+    ds.close()
     with pytest.raises(InputError) as info:
-        flow.velocity(np.array([[1e-3, 0.0, z1 + 1e-3]]))
+        flow.velocity(np.array([[float(r_air[len(r_air) // 2]), 0.0, z1 + 1e-3]]))
     msg = str(info.value)
     assert "past a boundary in the air" in msg and "--pad-to-fibre" in msg
     assert "airflow.grid_out_of_bounds" in msg
