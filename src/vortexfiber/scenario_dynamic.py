@@ -13,7 +13,8 @@ the inlet with its rotation about the spindle axis free (the yarn in the bore tu
 fibre; the static model holds that rotation only as the gauge of its rotating frame), or is
 drawn into the bore at the delivery speed (``solver.drive_head``).
 
-The run ends at ``solver.t_end`` or once the fibre has wrapped and settled (:class:`_Settled`):
+The run ends once the fibre has wrapped and settled (:class:`_Settled`; status ``converged``)
+or at ``solver.t_end`` (status ``reached_t_end``, not an equilibrium):
 the whirling fibre keeps moving, its tail riding on the casing, and its wrap angles fluctuate by
 about a degree, so the test is on their mean over successive windows of ``solver.settle_time``.
 A settled fibre whirls about the spindle: the state the static model solves in its rotating

@@ -443,3 +443,12 @@ def test_validate_unknown_case_exit_2(tmp_path) -> None:
     assert proc.stderr.count("\n") == 1 and "'nosuch'" in proc.stderr
     for name in CASES:
         assert name in proc.stderr
+
+
+def test_run_help_lists_every_output_and_the_exit_codes(capsys) -> None:
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for name in ("result.nc", "fiber.pvd", "trajectory.png", "report.html", "summary.json"):
+        assert name in text
+    assert "--overwrite" in text and "3 done with a warning" in text
