@@ -734,7 +734,7 @@ def test_grid_missing_or_unreadable_file(tmp_path: Path) -> None:
         GridFlow(tmp_path / "nope.nc")
     junk = tmp_path / "junk.nc"
     junk.write_text("not a netcdf file")
-    with pytest.raises(InputError, match=r"cannot read flow field file .*junk\.nc"):
+    with pytest.raises(InputError, match=r"flow field file .*junk\.nc is not a readable NetCDF"):
         GridFlow(junk)
     with pytest.raises(ConfigError, match="out_of_bounds"):
         GridFlow(_swirl_dataset(), out_of_bounds="wrap")
