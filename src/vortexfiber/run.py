@@ -323,7 +323,7 @@ def run_warnings(scenario: Scenario, res: ScenarioRun) -> list[str]:
             f"penetration: the largest penetration into the spindle, "
             f"{1e6 * res.max_penetration:.3g} um, exceeds its bound {1e6 * bound:.3g} um "
             f"(contact.penetration_fraction = {scenario.contact.penetration_fraction:g}); "
-            "raise contact.impact_speed (dynamic) or refine the mesh"
+            "raise contact.impact_speed (dynamic runs) or mesh.elements"
         )
     return out
 

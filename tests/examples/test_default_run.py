@@ -142,6 +142,7 @@ def test_summary_fields(summary) -> None:
     assert summary["whirl_rate_rpm"] == pytest.approx(summary["whirl_rate_rad_s"] * 30 / np.pi)
     assert summary["files"][0] == "result.nc" and summary["files"][-1] == "summary.json"
     assert "segments" not in summary["wrap"]
+    assert summary["warnings"] == []  # a clean run (exit code 0)
 
 
 def test_fibre_on_the_cone_within_penetration_bound(summary) -> None:
