@@ -18,13 +18,17 @@ from pathlib import Path
 import numpy as np
 
 from vortexfiber.cfd.importers import PointCloud, SourceFrame, read_source
-from vortexfiber.cfd.resample import default_grid, resample
+from vortexfiber.cfd.resample import default_grid, resample, wall_sides
 from vortexfiber.errors import InputError
 from vortexfiber.flow.base import AIR_DENSITY, AIR_VISCOSITY
 from vortexfiber.flow.grid import GridFlow, write_grid_field
 from vortexfiber.flow.wall import WallSurface
 
-__all__ = ["ImportReport", "import_cloud", "import_field"]
+__all__ = ["MAX_SOLID_FRACTION", "ImportReport", "import_cloud", "import_field"]
+
+#: An import whose grid is more solid than this is refused: the source does not lie round the
+#: spindle axis as the options say (a judgement: real nozzle fields are 20-60 % solid).
+MAX_SOLID_FRACTION = 0.99
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,7 @@ class ImportReport:
     file: Path
     picture: Path | None
     seconds: float
+    wall_sides: tuple[str, ...] = ()
 
     def text(self) -> str:
         """The summary the command line prints."""
@@ -73,7 +78,13 @@ class ImportReport:
             f"{self.grid_z[1] * 1e3:.4g}] mm; spacing dr {self.spacing[0] * 1e3:.3g} mm, "
             f"dz {self.spacing[1] * 1e3:.3g} mm",
             f"  solid nodes: {100 * self.solid_fraction:.1f} % ({self.wall}; and outside the "
-            "source's domain)",
+            "source's domain)"
+            + (
+                f"; walls of the source beyond the grid's {', '.join(self.wall_sides)} (a point "
+                "past them gets zero velocity)"
+                if self.wall_sides
+                else ""
+            ),
             f"  check at {self.checked_points} source points in the air: grid field minus "
             f"source rms {self.deviation_rms:.3g} m/s ({100 * self.deviation_rms / scale:.2g} % "
             f"of the largest speed), max {self.deviation_max:.3g} m/s"
@@ -169,8 +180,19 @@ def import_cloud(
     path = Path(out)
     if path.suffix.lower() != ".nc":
         raise InputError(f"output file {path}: must end in .nc (a NetCDF grid field)")
+    if not np.any(cloud.velocity):
+        raise InputError(
+            f"{cloud.source}: every velocity is zero, an unsolved case (run the solver first, "
+            "e.g. vortexfiber cfd run CASE, or give --time of a solved time)"
+        )
     spec = default_grid(
         cloud, n_theta=n_theta, r_max=r_max, z_range=z_range, spacing=spacing, extend_to=extend_to
+    )
+    ext = cloud.cells.points if cloud.cells is not None else cloud.points
+    sides = wall_sides(
+        cloud,
+        float(np.hypot(ext[:, 0], ext[:, 1]).max()) if r_max is None else None,
+        (float(ext[:, 2].min()), float(ext[:, 2].max())) if z_range is None else None,
     )
     pts, u = cloud.points, cloud.velocity
     r = np.hypot(pts[:, 0], pts[:, 1])
@@ -195,10 +217,11 @@ def import_cloud(
         air_viscosity=air_viscosity,
     )
     solid_fraction = float(np.asarray(ds["solid"].values).mean())
-    if solid_fraction >= 1.0:
+    if solid_fraction > MAX_SOLID_FRACTION:
         raise InputError(
-            f"{cloud.source}: every grid node is solid or outside the source's domain; check "
-            "the length unit, the axis and the origin options"
+            f"{cloud.source}: {100 * solid_fraction:.2f} % of the grid nodes are solid or "
+            "outside the source's domain (the source does not lie round the spindle axis); "
+            "check --axis, --origin and --length-unit"
         )
     flow = GridFlow(ds)
     lo_r, hi_r = spec.axes[0][0], spec.axes[0][-1]
@@ -208,11 +231,14 @@ def import_cloud(
     if idx.size:
         air = flow.solid_fraction(pts[idx]) == 0.0
         idx = idx[air]
-    if idx.size:
-        dev = np.linalg.norm(flow.velocity(pts[idx]) - u[idx], axis=1)
-        rms, dmax = float(np.sqrt(np.mean(dev**2))), float(dev.max())
-    else:
-        rms = dmax = float("nan")
+    if not idx.size:
+        raise InputError(
+            f"{cloud.source}: no source point lies in the air of the grid, so the field cannot "
+            "be checked against it (a wrong axis or origin?); check --axis, --origin, "
+            "--length-unit, --r-max and --z-range"
+        )
+    dev = np.linalg.norm(flow.velocity(pts[idx]) - u[idx], axis=1)
+    rms, dmax = float(np.sqrt(np.mean(dev**2))), float(dev.max())
     path.parent.mkdir(parents=True, exist_ok=True)
     write_grid_field(path, ds)
     pic = None
@@ -247,4 +273,5 @@ def import_cloud(
         file=path,
         picture=pic,
         seconds=time.perf_counter() - t0,
+        wall_sides=sides,
     )

@@ -8,6 +8,7 @@ downstream, spindle tip at the origin), after the unit and axis options of
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
@@ -31,6 +32,7 @@ __all__ = [
     "VELOCITY_UNITS",
     "PointCloud",
     "SourceFrame",
+    "openfoam_cell_centres",
     "read_csv",
     "read_openfoam",
     "read_source",
@@ -64,6 +66,10 @@ class PointCloud:
     cells
         The source mesh's cells, if it has convex volume cells (where the values lie is then
         known exactly, :mod:`vortexfiber.cfd.cells`); None for a bare point cloud.
+    boundary
+        The mesh's boundary faces on walls and on open patches (inlets, outlets), each (n, 6):
+        face centre (m) and outward unit normal, where the source knows them (an OpenFOAM
+        case); None otherwise.
     """
 
     points: FloatArray
@@ -73,6 +79,7 @@ class PointCloud:
     source: str = ""
     kind: str = "points"
     cells: SourceCells | None = None
+    boundary: tuple[FloatArray, FloatArray] | None = None
 
     def __post_init__(self) -> None:
         n = self.points.shape[0]
@@ -145,7 +152,14 @@ class SourceFrame:
         if p is not None and not si_lengths:
             p = p * PRESSURE_UNITS[self.pressure_unit]
         cells = None if cloud.cells is None else cloud.cells.transformed(rot, scale, origin)
-        return PointCloud(pts, vel, p, cloud.density, cloud.source, cloud.kind, cells)
+        boundary = None
+        if cloud.boundary is not None:
+            wall, open_ = (
+                np.column_stack([(b[:, :3] * scale - origin) @ rot.T, b[:, 3:] @ rot.T])
+                for b in cloud.boundary
+            )
+            boundary = (wall, open_)
+        return PointCloud(pts, vel, p, cloud.density, cloud.source, cloud.kind, cells, boundary)
 
 
 def _require(module: str, what: str) -> Any:
@@ -191,8 +205,9 @@ def read_openfoam(
 
     Notes
     -----
-    Cell centres come from the time's ``C`` file if present, else from OpenFOAM's
-    ``postProcess -func writeCellCentres`` (which needs OpenFOAM; foamlib reads the result).
+    Nothing is written into the case (it may be read-only). Cell centres are computed from the
+    mesh (:func:`openfoam_cell_centres`, OpenFOAM's own construction), or taken from the
+    time's ``C`` file where one is present.
     """
     foamlib = _require("foamlib", "OpenFOAM cases")
     FoamFieldFile = foamlib.FoamFieldFile
@@ -241,12 +256,14 @@ def read_openfoam(
                 f"OpenFOAM case {case}: cannot read {tdir.name}/{name}: {exc}"
             ) from None
 
-    if not (tdir / "C").is_file():
-        _write_cell_centres(case, tdir.name)
-    centres = np.asarray(load("C").internal_field, dtype=float)
+    mesh_parts = _poly_mesh(case)
+    if (tdir / "C").is_file():
+        centres = np.asarray(load("C").internal_field, dtype=float)
+    else:
+        centres = openfoam_cell_centres(*mesh_parts)
     n = centres.shape[0] if centres.ndim == 2 else 0
     if n == 0:
-        raise InputError(f"OpenFOAM case {case}: no cell centres in {tdir.name}/C")
+        raise InputError(f"OpenFOAM case {case}: no cells in its mesh")
 
     def cell_values(name: str, width: int) -> FloatArray:
         arr = np.asarray(load(name).internal_field, dtype=float)
@@ -273,11 +290,43 @@ def read_openfoam(
         density,
         source=f"OpenFOAM case {case.resolve()}, time {tdir.name}, {n} cells",
         kind="cell centres",
-        cells=_poly_mesh_cells(case, centres),
+        cells=_poly_mesh_cells(case, centres, mesh_parts),
+        boundary=_boundary_faces(case, mesh_parts),
     )
 
 
-def _poly_mesh_cells(case: Path, centres: FloatArray) -> SourceCells:
+def _boundary_faces(case: Path, parts: _MeshParts) -> tuple[FloatArray, FloatArray] | None:
+    """Centres and outward unit normals (n, 6) of the boundary faces on patches of type wall,
+    and on the other patches (None if constant/polyMesh/boundary cannot be read: then no grid
+    side is taken as a wall)."""
+    FoamFile = _require("foamlib", "OpenFOAM cases").FoamFile
+
+    try:
+        patches = FoamFile(case / "constant" / "polyMesh" / "boundary")[None]
+        spans = [
+            (str(d.get("type", "patch")), int(d["startFace"]), int(d["nFaces"]))
+            for _, d in patches  # type: ignore[misc]
+        ]
+    except Exception:  # foamlib's parse errors, an odd layout: no walls known
+        return None
+    points, faces, _, _ = parts
+    wall_ids = [np.arange(a, a + n) for t, a, n in spans if t == "wall" and n > 0]
+    open_ids = [np.arange(a, a + n) for t, a, n in spans if t not in ("wall", "empty") and n > 0]
+    ids = np.concatenate([*wall_ids, *open_ids]) if wall_ids or open_ids else np.zeros(0, int)
+    table = np.zeros((0, 6))
+    if ids.size:
+        centres, areas = _face_centres_and_areas(points, [faces[i] for i in ids])
+        norm = np.linalg.norm(areas, axis=1)
+        table = np.column_stack([centres, areas / np.where(norm > 0, norm, 1.0)[:, None]])
+    n_wall = sum(len(w) for w in wall_ids)
+    return table[:n_wall], table[n_wall:]
+
+
+_MeshParts = tuple[FloatArray, list[np.ndarray], np.ndarray, np.ndarray]
+
+
+def _poly_mesh(case: Path) -> _MeshParts:
+    """(points, faces, owner, neighbour) of a case's constant/polyMesh (read, never written)."""
     FoamFile = _require("foamlib", "OpenFOAM cases").FoamFile
 
     mesh = case / "constant" / "polyMesh"
@@ -287,38 +336,83 @@ def _poly_mesh_cells(case: Path, centres: FloatArray) -> SourceCells:
             parts[name] = FoamFile(mesh / name)[None]
         except Exception as exc:  # foamlib's parse errors
             raise InputError(f"OpenFOAM case {case}: cannot read polyMesh/{name}: {exc}") from None
-    owner = np.asarray(parts["owner"], dtype=np.int64)
+    return (
+        np.asarray(parts["points"], dtype=float).reshape(-1, 3),
+        [np.asarray(f, dtype=np.int64) for f in parts["faces"]],
+        np.asarray(parts["owner"], dtype=np.int64),
+        np.asarray(parts["neighbour"], dtype=np.int64),
+    )
+
+
+def _poly_mesh_cells(case: Path, centres: FloatArray, parts: _MeshParts) -> SourceCells:
+    points, faces, owner, neighbour = parts
     n_cells = int(owner.max()) + 1 if owner.size else 0
     if n_cells != centres.shape[0]:
         raise InputError(
             f"OpenFOAM case {case}: the mesh has {n_cells} cells but the fields {centres.shape[0]}"
             " values (a moved or changed mesh? the time's own polyMesh is not read)"
         )
-    return openfoam_cells(
-        np.asarray(parts["points"], dtype=float),
-        list(parts["faces"]),
-        owner,
-        np.asarray(parts["neighbour"], dtype=np.int64),
-        centres,
-    )
+    return openfoam_cells(points, faces, owner, neighbour, centres)
 
 
-def _write_cell_centres(case: Path, time: str) -> None:
-    from vortexfiber.cfd.openfoam import OpenFOAMMissingError, find_openfoam
+def _face_centres_and_areas(
+    points: FloatArray, faces: list[np.ndarray]
+) -> tuple[FloatArray, FloatArray]:
+    """Face centres and area vectors as OpenFOAM computes them (primitiveMeshFaceCentresAndAreas):
+    a triangle has its centroid; a polygon is split into triangles about its vertex mean, and its
+    centre is their area-weighted centroid, its area vector half the sum of their normals."""
+    n_f = len(faces)
+    centre = np.empty((n_f, 3))
+    area = np.empty((n_f, 3))
+    sizes = np.array([len(f) for f in faces])
+    for size in np.unique(sizes):
+        ids = np.flatnonzero(sizes == size)
+        xyz = points[np.array([faces[i] for i in ids])]  # (m, size, 3)
+        if size == 3:
+            centre[ids] = xyz.mean(axis=1)
+            area[ids] = 0.5 * np.cross(xyz[:, 1] - xyz[:, 0], xyz[:, 2] - xyz[:, 0])
+            continue
+        mean = xyz.mean(axis=1)
+        nxt = np.roll(xyz, -1, axis=1)
+        c = xyz + nxt + mean[:, None, :]
+        n = np.cross(nxt - xyz, mean[:, None, :] - xyz)
+        a = np.linalg.norm(n, axis=2)
+        sum_a = a.sum(axis=1)
+        sum_ac = (a[..., None] * c).sum(axis=1)
+        ok = sum_a > 1e-300
+        centre[ids] = np.where(
+            ok[:, None], sum_ac / (3.0 * np.where(ok, sum_a, 1.0))[:, None], mean
+        )
+        area[ids] = 0.5 * n.sum(axis=1)
+    return centre, area
 
-    try:
-        of = find_openfoam()
-    except OpenFOAMMissingError as exc:
-        raise InputError(
-            f"OpenFOAM case {case}: its cell centres are not written ({time}/C) and OpenFOAM "
-            f"is needed to compute them ({exc}); or write them elsewhere with 'postProcess "
-            "-func writeCellCentres -latestTime'"
-        ) from None
-    of.run(
-        ["postProcess", "-func", "writeCellCentres", "-time", time],
-        case,
-        case / "log.writeCellCentres",
-    )
+
+def openfoam_cell_centres(
+    points: FloatArray, faces: list[np.ndarray], owner: np.ndarray, neighbour: np.ndarray
+) -> FloatArray:
+    """Cell centres (n_c, 3) of a polyMesh as OpenFOAM computes them (the volume-weighted
+    centroids of the face pyramids about the mean of the cell's face centres,
+    primitiveMeshCellCentresAndVols): what ``postProcess -func writeCellCentres`` writes, without
+    writing anything into the case."""
+    fc, fa = _face_centres_and_areas(points, faces)
+    n_c = int(owner.max()) + 1 if owner.size else 0
+    n_int = neighbour.shape[0]
+    cells = np.concatenate([owner, neighbour])
+    face_of = np.concatenate([np.arange(owner.shape[0]), np.arange(n_int)])
+    count = np.bincount(cells, minlength=n_c).astype(float)
+    est = np.zeros((n_c, 3))
+    np.add.at(est, cells, fc[face_of])
+    est /= np.maximum(count, 1.0)[:, None]
+    # 3 x pyramid volume (positive for a face pointing out of its cell) and pyramid centroid
+    sign = np.concatenate([np.ones(owner.shape[0]), -np.ones(n_int)])
+    vol3 = sign * np.einsum("fi,fi->f", fa[face_of], fc[face_of] - est[cells])
+    pc = 0.75 * fc[face_of] + 0.25 * est[cells]
+    acc = np.zeros((n_c, 3))
+    np.add.at(acc, cells, vol3[:, None] * pc)
+    vol = np.zeros(n_c)
+    np.add.at(vol, cells, vol3)
+    ok = np.abs(vol) > 1e-300
+    return np.where(ok[:, None], acc / np.where(ok, vol, 1.0)[:, None], est)
 
 
 # -- VTK -----------------------------------------------------------------------------------
@@ -356,10 +450,16 @@ def read_vtk(
         raise InputError(f"VTK file {f}: not found")
     if data not in ("auto", "point", "cell"):
         raise InputError(f"data {data!r}: allowed 'auto', 'point', 'cell'")
+    said = io.StringIO()
     try:
-        mesh = meshio.read(f)
-    except Exception as exc:  # meshio raises many kinds of errors for bad files
-        raise InputError(f"VTK file {f}: cannot read it ({type(exc).__name__}: {exc})") from None
+        # meshio prints its reader's error and calls sys.exit on a file it cannot read: keep
+        # its words for the one-line message instead
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mesh = meshio.read(f)
+    except (Exception, SystemExit) as exc:  # meshio raises many kinds of errors for bad files
+        words = " ".join(line.strip() for line in said.getvalue().splitlines() if line.strip())
+        why = words or f"{type(exc).__name__}: {exc}"
+        raise InputError(f"VTK file {f}: cannot read it ({why})") from None
 
     def find(table: Mapping[str, Any], wanted: str | None, names: tuple[str, ...], width: int):
         if wanted is not None:
