@@ -41,9 +41,11 @@ in ``out`` are left alone.
 
 Statuses and warnings: ``status`` (in ``result.nc``, ``summary.json`` and the printout) is
 ``converged`` for a static equilibrium or a dynamic run that settled, and ``reached_t_end``
-for a dynamic run that ran to ``solver.t_end`` without settling. :func:`run_warnings` lists
-what a reader must know before using the numbers: a run that did not settle although
-``solver.settle_time > 0`` asked it to, and a largest penetration above its bound
+for a dynamic run that ran to ``solver.t_end`` without settling, ``unstable`` for a static
+equilibrium whose tangent has a negative eigenvalue. :func:`run_warnings` lists what a reader
+must know before using the numbers: a run that did not settle although
+``solver.settle_time > 0`` asked it to, an unstable equilibrium, and a largest penetration
+above its bound
 (``contact.penetration_fraction``). They are stored as ``warnings`` in ``summary.json`` and
 ``result.nc``, printed, and ``vortexfiber run`` exits with :data:`WARNING_EXIT_CODE` (3) when
 there is any (the files are written all the same).
@@ -318,6 +320,10 @@ def run_warnings(scenario: Scenario, res: ScenarioRun) -> list[str]:
             f"reached_t_end: the fibre did not settle by solver.t_end = "
             f"{scenario.solver.t_end:g} s (the last state is not the settled wrap); raise "
             "solver.t_end, or set solver.settle_time = 0 to run to t_end on purpose"
+        )
+    if status == str(Status.UNSTABLE):
+        out.append(
+            f"unstable: {res.solution.message} (the numbers describe a state the fibre leaves)"
         )
     bound = res.problem.allowed_penetration
     if res.max_penetration > bound:

@@ -434,6 +434,28 @@ def test_penetration_above_its_bound_warns_and_exits_3(tmp_path, capsys, monkeyp
     assert read_result(out / "result.nc").attrs["warnings"] == summary["warnings"][0]
 
 
+def test_unstable_equilibrium_warns_and_exits_3(tmp_path, capsys, monkeypatch, quick_run):
+    import copy
+    from dataclasses import replace
+
+    from vortexfiber.solvers.status import Status
+
+    _, res = quick_run
+    # The stability check itself is verified on the Euler column (tests/verification/
+    # test_buckling.py); what is under test here is how the pipeline reports its verdict.
+    solution = copy.copy(res.solution)
+    solution.status = Status.UNSTABLE
+    solution.message = "unstable equilibrium: the tangent has 1 negative eigenvalue(s)"
+    monkeypatch.setattr(vf_run, "solve_scenario", lambda *a, **k: replace(res, solution=solution))
+    out = tmp_path / "out"
+    rc, _, stderr = _run_main(capsys, ["run", "-o", str(out)])
+    assert rc == vf_run.WARNING_EXIT_CODE
+    assert stderr.startswith("vortexfiber: warning: unstable:") and stderr.count("\n") == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "unstable"
+    assert summary["warnings"] == [stderr.removeprefix("vortexfiber: warning: ").strip()]
+
+
 def test_validate_unknown_case_exit_2(tmp_path) -> None:
     from vortexfiber.validation import CASES
 

@@ -47,11 +47,12 @@ what you need, in the file or with overrides such as `fiber.length=0.032`.
   output folder that cannot be written or that holds an earlier run (`summary.json`,
   `result.nc`, ...) without `--overwrite` (nothing is solved); 3 when the results are written
   with a warning; 130 when interrupted. The `status` in `result.nc`, `summary.json` and the
-  printout is `converged` (a static equilibrium, or a dynamic run that settled) or
-  `reached_t_end` (a dynamic run that ran to `solver.t_end` without settling). The warnings,
-  listed under `warnings` in `summary.json` and `result.nc` and printed on stderr, are: a
-  dynamic run that did not settle although `solver.settle_time > 0` asked it to, and a largest
-  penetration above its bound (`contact.penetration_fraction` of the fibre diameter; the
+  printout is `converged` (a static equilibrium, or a dynamic run that settled),
+  `reached_t_end` (a dynamic run that ran to `solver.t_end` without settling) or `unstable` (a
+  static equilibrium whose tangent has a negative eigenvalue). The warnings, listed under
+  `warnings` in `summary.json` and `result.nc` and printed on stderr, are: a dynamic run that
+  did not settle although `solver.settle_time > 0` asked it to, an unstable equilibrium, and a
+  largest penetration above its bound (`contact.penetration_fraction` of the fibre diameter; the
   numbers are written, but the contact is softer than asked for).
 - **Grid airflow and walls.** With `airflow.model = "grid"` a point in a solid of the field, or
   past a grid boundary where the field's outermost nodes are solid (a wall), gets the wall's
