@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from vortexfiber.rod.element import element_energy, element_forces, element_tangent
+from vortexfiber.rod.element import _forces_into, _tangent_into, element_energy
 from vortexfiber.rod.rotations import quat_exp, quat_mul, quat_rotate
 
 BAND = 11
@@ -24,25 +24,34 @@ NDOF = 6
 
 @njit(cache=True)
 def assemble_internal(x, q, h, gam0, kap0, cg, ck, r, ab, with_tangent):
-    """Add internal forces to ``r`` (6n,) and, if ``with_tangent``, the tangent to ``ab``."""
+    """Add internal forces to ``r`` (6n,) and, if ``with_tangent``, the tangent to ``ab``.
+
+    The element tangent is written straight into the band storage (no element matrices).
+    """
     ne = h.shape[0]
-    ke = np.zeros((12, 12))
     for e in range(ne):
-        if with_tangent:
-            f = element_tangent(
-                x[e], x[e + 1], q[e], q[e + 1], h[e], gam0[e], kap0[e], cg[e], ck[e], ke
-            )
-            base = NDOF * e
-            for i in range(12):
-                gi = base + i
-                for j in range(12):
-                    gj = base + j
-                    ab[DIAG + gi - gj, gj] += ke[i, j]
-        else:
-            f = element_forces(x[e], x[e + 1], q[e], q[e + 1], h[e], gam0[e], kap0[e], cg[e], ck[e])
         base = NDOF * e
-        for i in range(12):
-            r[base + i] += f[i]
+        if with_tangent:
+            _tangent_into(
+                x[e],
+                x[e + 1],
+                q[e],
+                q[e + 1],
+                h[e],
+                gam0[e],
+                kap0[e],
+                cg[e],
+                ck[e],
+                r,
+                base,
+                ab,
+                True,
+                DIAG,
+            )
+        else:
+            _forces_into(
+                x[e], x[e + 1], q[e], q[e + 1], h[e], gam0[e], kap0[e], cg[e], ck[e], r, base
+            )
 
 
 @njit(cache=True)

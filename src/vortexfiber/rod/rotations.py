@@ -21,6 +21,7 @@ from numba import njit
 __all__ = [
     "as_quaternions",
     "jl_inv_coefficient",
+    "jl_inv_second_derivative",
     "quat_conj",
     "quat_exp",
     "quat_log",
@@ -174,6 +175,32 @@ def jl_inv_coefficient(z):
     fp = 0.5 * cot - 0.25 * phi / (np.sin(half) ** 2)
     da = -fp / (2.0 * phi * z) - (1.0 - f) / (z * z)
     return a, da
+
+
+@njit(cache=True, inline="always")
+def jl_inv_second_derivative(z):
+    """``d^2 a / dz^2`` of :func:`jl_inv_coefficient` (real ``z``), for the analytic tangent.
+
+    It is the exact derivative of the ``da/dz`` that :func:`jl_inv_coefficient` evaluates, on
+    the same branches: the derivative of the truncated series below z = 0.1 and, above,
+    ``-f''/(4 z^2) + 5 f'/(4 phi z^2) + 2 (1 - f)/z^3`` with ``f = (phi/2) cot(phi/2)``,
+    ``f''(phi) = -1/(2 sin^2(phi/2)) + phi cos(phi/2) / (4 sin^3(phi/2))``.
+    """
+    if abs(z) < 0.1:
+        c2 = 1.0 / 30240.0
+        c3 = 1.0 / 1209600.0
+        c4 = 1.0 / 47900160.0
+        c5 = 691.0 / (2730.0 * 479001600.0)
+        return 2.0 * c2 + z * (6.0 * c3 + z * (12.0 * c4 + z * 20.0 * c5))
+    phi = np.sqrt(z)
+    half = 0.5 * phi
+    sn = np.sin(half)
+    cs = np.cos(half)
+    cot = cs / sn
+    f = half * cot
+    fp = 0.5 * cot - 0.25 * phi / (sn * sn)
+    fpp = -0.5 / (sn * sn) + 0.25 * phi * cs / (sn * sn * sn)
+    return -fpp / (4.0 * z * z) + 5.0 * fp / (4.0 * phi * z * z) + 2.0 * (1.0 - f) / (z * z * z)
 
 
 # ----------------------------------------------------------------------------------------------
