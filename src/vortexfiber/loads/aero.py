@@ -16,11 +16,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from vortexfiber.errors import InputError
 from vortexfiber.flow.base import FlowField
 from vortexfiber.loads.base import LoadTerms
-from vortexfiber.loads.drag import DEFAULT_DRAG_MODEL, DragModel, drag_per_length_jacobian
+from vortexfiber.loads.drag import DEFAULT_DRAG_MODEL, DragModel, rft_magnitudes, rft_point
 from vortexfiber.rod.mesh import Rod, RodState
 
 __all__ = ["AirDrag"]
@@ -35,6 +36,8 @@ def _ez_cross(p: np.ndarray) -> np.ndarray:
 
 _GAUSS_XI = np.array([0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0)])
 _GAUSS_W = np.array([0.5, 0.5])
+GAUSS_XI = (float(_GAUSS_XI[0]), float(_GAUSS_XI[1]))
+GAUSS_W = (0.5, 0.5)
 
 
 @dataclass
@@ -61,6 +64,7 @@ class AirDrag:
     frame_rotation: float = 0.0
     name: str = "drag"
     last_info: dict = field(default_factory=dict)
+    _omega_cache: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.diameter) or self.diameter <= 0:
@@ -93,6 +97,58 @@ class AirDrag:
             u = u - v.reshape(ne * 2, 3)
         return u, grad
 
+    def _terms(
+        self,
+        x: np.ndarray,
+        velocities: np.ndarray | None,
+        time: float,
+        scale: float,
+        want_jac: bool,
+        want_damp: bool,
+        want_dom: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One compiled pass over the elements: (force, jac, damp, dom, info)."""
+        ne = len(x) - 1
+        flow = self.flow
+        wflat, grad = self.relative_velocity(x, velocities, time, want_jac)
+        if grad is None:
+            grad = np.zeros((0, 3, 3))
+        e = np.repeat(x[1:] - x[:-1], 2, axis=0)
+        delta2 = self.model.velocity_floor**2
+        sn, st = np.empty(2 * ne), np.empty(2 * ne)
+        rft_magnitudes(wflat, e, delta2, sn, st)
+        k = flow.density * self.diameter / flow.viscosity
+        deriv = want_jac or want_damp or want_dom
+        gn, dgn = self.model.normal_law.reduced_pair(k * sn, deriv)
+        gt, dgt = self.model.tangential_law.reduced_pair(k * st, deriv)
+        force = np.zeros((ne + 1, 6))
+        jac = np.zeros((ne, 12, 12) if want_jac else (0, 12, 12))
+        damp = np.zeros((ne, 12, 12) if want_damp else (0, 12, 12))
+        dom = np.zeros((ne + 1, 6) if want_dom else (0, 6))
+        info = np.zeros(3)
+        drag_elements(
+            np.ascontiguousarray(x, dtype=np.float64),
+            wflat,
+            grad,
+            delta2,
+            k,
+            0.5 * flow.viscosity,
+            gn,
+            gt,
+            dgn,
+            dgt,
+            scale,
+            want_jac,
+            want_damp,
+            want_dom,
+            force,
+            jac,
+            damp,
+            dom,
+            info,
+        )
+        return force, jac, damp, dom, info
+
     def evaluate(
         self,
         rod: Rod,
@@ -104,86 +160,181 @@ class AirDrag:
     ) -> LoadTerms:
         t = self.time if time is None else time
         x = state.positions
-        ne = len(x) - 1
-        e = x[1:] - x[:-1]  # (ne, 3)
-        le = np.linalg.norm(e, axis=1)
-        flow = self.flow
-        wflat, grad = self.relative_velocity(x, velocities, t, tangent)
-        w = wflat.reshape(ne, 2, 3)
-        ee = np.repeat(e, 2, axis=0)
-        f, df_dw, df_de = drag_per_length_jacobian(
-            w.reshape(-1, 3),
-            ee,
-            self.diameter,
-            flow.density,
-            flow.viscosity,
-            self.model,
-        )
         scale = load_factor if self.scale_with_load else 1.0
-        f = f.reshape(ne, 2, 3) * scale
-        na = 1.0 - _GAUSS_XI
-        nb = _GAUSS_XI
-        wq = _GAUSS_W[None, :] * le[:, None]  # (ne, 2) quadrature weight x length
-        fa = np.einsum("eg,egk->ek", wq * na[None, :], f)
-        fb = np.einsum("eg,egk->ek", wq * nb[None, :], f)
-        force = np.zeros((ne + 1, 6))
-        force[:-1, :3] += fa
-        force[1:, :3] += fb
+        # d force / d Omega comes almost free with the Jacobian: keep it for omega_derivative
+        want_dom = tangent and velocities is None and t == self.time
+        force, jac, damp, dom, vals = self._terms(
+            x, velocities, t, scale, tangent, tangent and velocities is not None, want_dom
+        )
         info = {
-            "drag_total": float(np.sum(np.linalg.norm(fa + fb, axis=1))),
-            "max_drag_per_length": float(np.max(np.linalg.norm(f, axis=2))) if ne else 0.0,
-            "max_relative_air_speed": float(np.max(np.linalg.norm(wflat, axis=1))) if ne else 0.0,
+            "drag_total": float(vals[0]),
+            "max_drag_per_length": float(vals[1]),
+            "max_relative_air_speed": float(vals[2]),
         }
         self.last_info = info
-        jac = None
-        if tangent:
-            assert grad is not None
-            g = grad.reshape(ne, 2, 3, 3)
-            dfw = df_dw.reshape(ne, 2, 3, 3) * scale
-            dfe = df_de.reshape(ne, 2, 3, 3) * scale
-            unit = e / le[:, None]
-            jac = np.zeros((ne, 12, 12))
-            shapes = (na, nb)
-            for i, ni in enumerate(shapes):
-                for j, (nj, sj) in enumerate(((na, -1.0), (nb, 1.0))):
-                    # d F_i / d x_j = sum_g W l N_i [df/dw G N_j + df/de s_j] + W N_i f (x) unit s_j
-                    blk = np.einsum("eg,egkl,eglm->ekm", wq * (ni * nj)[None, :], dfw, g)
-                    blk += sj * np.einsum("eg,egkm->ekm", wq * ni[None, :], dfe)
-                    blk += sj * np.einsum(
-                        "eg,egk,em->ekm", _GAUSS_W[None, :] * ni[None, :], f, unit
-                    )
-                    jac[:, 6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = blk
-            if velocities is not None:
-                # w = u - v: d F_i / d v_j = -sum_g W l N_i N_j df/dw
-                damp = np.zeros((ne, 12, 12))
-                for i, ni in enumerate(shapes):
-                    for j, nj in enumerate(shapes):
-                        damp[:, 6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = -np.einsum(
-                            "eg,egkm->ekm", wq * (ni * nj)[None, :], dfw
-                        )
-                return LoadTerms(force=force, element_jacobian=jac, info=info, element_damping=damp)
+        if want_dom:
+            self._omega_cache = (x.copy(), self.frame_rotation, scale, t, dom)
+        if not tangent:
+            return LoadTerms(force=force, info=info)
+        if velocities is not None:
+            return LoadTerms(force=force, element_jacobian=jac, info=info, element_damping=damp)
         return LoadTerms(force=force, element_jacobian=jac, info=info)
 
     def omega_derivative(self, rod: Rod, state: RodState, load_factor: float = 1.0) -> np.ndarray:
-        """d force / d frame_rotation, (n, 6): the drag's sensitivity to the whirl rate."""
+        """d force / d frame_rotation, (n, 6): the drag's sensitivity to the whirl rate.
+
+        Reuses the one the last tangent evaluation computed when it was at the same state,
+        whirl rate, load scale and time (the bordered Newton solve asks for both).
+        """
         x = state.positions
-        ne = len(x) - 1
-        e = x[1:] - x[:-1]
-        le = np.linalg.norm(e, axis=1)
-        pts = self.quadrature_points(x).reshape(-1, 3)
-        u, _ = self.relative_velocity(x, None, self.time, False)
-        _, df_dw, _ = drag_per_length_jacobian(
-            u,
-            np.repeat(e, 2, axis=0),
-            self.diameter,
-            self.flow.density,
-            self.flow.viscosity,
-            self.model,
-        )
         scale = load_factor if self.scale_with_load else 1.0
-        dfd = -np.einsum("gij,gj->gi", df_dw, _ez_cross(pts)).reshape(ne, 2, 3) * scale
-        wq = _GAUSS_W[None, :] * le[:, None]
-        out = np.zeros((ne + 1, 6))
-        out[:-1, :3] += np.einsum("eg,egk->ek", wq * (1.0 - _GAUSS_XI)[None, :], dfd)
-        out[1:, :3] += np.einsum("eg,egk->ek", wq * _GAUSS_XI[None, :], dfd)
-        return out
+        c = self._omega_cache
+        if (
+            c is not None
+            and c[1] == self.frame_rotation
+            and c[2] == scale
+            and c[3] == self.time
+            and c[0].shape == x.shape
+            and np.array_equal(c[0], x)
+        ):
+            return c[4].copy()
+        return self._terms(x, None, self.time, scale, False, False, True)[3]
+
+
+@njit(cache=True)
+def drag_elements(
+    x,
+    w,
+    grad,
+    delta2,
+    k,
+    half_mu,
+    gn,
+    gt,
+    dgn,
+    dgt,
+    scale,
+    want_jac,
+    want_damp,
+    want_dom,
+    force,
+    jac,
+    damp,
+    dom,
+    info,
+):
+    """Nodal drag forces, element Jacobian and damping blocks, d force / d Omega, diagnostics.
+
+    ``w`` (2 ne, 3) relative velocities at the Gauss points, ``grad`` (2 ne, 3, 3) their
+    gradient in the fibre frame (when ``want_jac``), ``g`` and ``g'`` of the coefficient laws
+    there; outputs are added into the zeroed arrays. ``info`` gets the total nodal drag, the
+    largest drag per length and the largest relative air speed.
+    """
+    ne = x.shape[0] - 1
+    f = np.empty(3)
+    dfw = np.empty((3, 3))
+    dfe = np.empty((3, 3))
+    mg = np.empty((3, 3))
+    deriv = want_jac or want_damp or want_dom
+    total = 0.0
+    fmax = 0.0
+    wmax = 0.0
+    for e in range(ne):
+        e0 = x[e + 1, 0] - x[e, 0]
+        e1 = x[e + 1, 1] - x[e, 1]
+        e2 = x[e + 1, 2] - x[e, 2]
+        le = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        u0 = e0 / le
+        u1 = e1 / le
+        u2 = e2 / le
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for g in range(2):
+            p = 2 * e + g
+            rft_point(
+                w[p, 0],
+                w[p, 1],
+                w[p, 2],
+                e0,
+                e1,
+                e2,
+                delta2,
+                k,
+                half_mu,
+                gn[p],
+                gt[p],
+                dgn[p],
+                dgt[p],
+                f,
+                dfw,
+                dfe,
+                deriv,
+            )
+            xi = GAUSS_XI[g]
+            na = 1.0 - xi
+            nb = xi
+            wg = GAUSS_W[g]
+            wq = wg * le
+            for i in range(3):
+                f[i] *= scale
+                force[e, i] += wq * na * f[i]
+                force[e + 1, i] += wq * nb * f[i]
+            s0 += wq * f[0]
+            s1 += wq * f[1]
+            s2 += wq * f[2]
+            fn = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+            wn = np.sqrt(w[p, 0] * w[p, 0] + w[p, 1] * w[p, 1] + w[p, 2] * w[p, 2])
+            fmax = max(fmax, fn)
+            wmax = max(wmax, wn)
+            if not deriv:
+                continue
+            for i in range(3):
+                for j in range(3):
+                    dfw[i, j] *= scale
+                    dfe[i, j] *= scale
+            if want_dom:
+                # w = u - Omega e_z x p: d f / d Omega = -df/dw (e_z x p)
+                px = x[e, 0] + xi * e0
+                py = x[e, 1] + xi * e1
+                for i in range(3):
+                    d = -(dfw[i, 0] * -py + dfw[i, 1] * px)
+                    dom[e, i] += wq * na * d
+                    dom[e + 1, i] += wq * nb * d
+            if want_jac:
+                for i in range(3):
+                    for j in range(3):
+                        mg[i, j] = (
+                            dfw[i, 0] * grad[p, 0, j]
+                            + dfw[i, 1] * grad[p, 1, j]
+                            + dfw[i, 2] * grad[p, 2, j]
+                        )
+                # d F_I / d x_J = sum_g W l N_I [df/dw G N_J + df/de s_J] + W N_I f (x) unit s_J
+                for bi in range(2):
+                    ni = na if bi == 0 else nb
+                    for bj in range(2):
+                        nj = na if bj == 0 else nb
+                        sj = -1.0 if bj == 0 else 1.0
+                        c1 = wq * ni * nj
+                        c2 = sj * wq * ni
+                        c3 = sj * wg * ni
+                        for i in range(3):
+                            for j in range(3):
+                                uj = u0 if j == 0 else (u1 if j == 1 else u2)
+                                jac[e, 6 * bi + i, 6 * bj + j] += (
+                                    c1 * mg[i, j] + c2 * dfe[i, j] + c3 * f[i] * uj
+                                )
+            if want_damp:
+                # w = u - v: d F_I / d v_J = -sum_g W l N_I N_J df/dw
+                for bi in range(2):
+                    ni = na if bi == 0 else nb
+                    for bj in range(2):
+                        nj = na if bj == 0 else nb
+                        c1 = wq * ni * nj
+                        for i in range(3):
+                            for j in range(3):
+                                damp[e, 6 * bi + i, 6 * bj + j] -= c1 * dfw[i, j]
+        total += np.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    info[0] = total
+    info[1] = fmax
+    info[2] = wmax

@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from vortexfiber.errors import ConfigError, InputError
@@ -182,6 +183,25 @@ class DragLaw(ABC):
     def re_times_coefficient_derivative(self, re: ArrayLike) -> FloatArray:
         """``dg/dRe = C + Re dC/dRe``."""
         return self._apply(re, 3)
+
+    def reduced_pair(
+        self, re: FloatArray, derivative: bool = True
+    ) -> tuple[FloatArray, FloatArray]:
+        """``(g, dg/dRe)`` for a float array of Re (the solver's hot path; no copies).
+
+        Same values as :meth:`re_times_coefficient` and
+        :meth:`re_times_coefficient_derivative`; with ``derivative=False`` the second array is
+        zeros. Positive Re go straight to the law's formulas (they always are with the drag's
+        velocity floor); anything else takes the validated path.
+        """
+        if re.size == 0 or not re.min() > 0.0:
+            g = self.re_times_coefficient(re)
+            dg = self.re_times_coefficient_derivative(re) if derivative else np.zeros_like(g)
+            return g, dg
+        with np.errstate(over="ignore", divide="ignore"):
+            g = self._reduced(re)
+            dg = self._reduced_derivative(re) if derivative else np.zeros_like(g)
+        return g, dg
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -703,23 +723,96 @@ def _as_positive(x: ArrayLike, name: str, unit: str, n: int) -> FloatArray:
     return np.broadcast_to(a, (n,))
 
 
-@dataclass(frozen=True)
-class _Kinematics:
-    t: FloatArray  # (n, 3) unit tangent
-    elen: FloatArray  # (n,) |e|
-    a: FloatArray  # (n,) w . t
-    wn: FloatArray  # (n, 3)
-    sn: FloatArray  # (n,) regularised |w_n|
-    st: FloatArray  # (n,) regularised |w_t|
-    k: FloatArray  # (n,) rho d / mu  (s/m)
-    half_mu: FloatArray  # (n,)
-    gn: FloatArray  # (n,) Re_n C_n
-    gt: FloatArray  # (n,) Re_t C_t
+@njit(cache=True, inline="always")
+def _rft_kinematics(w0, w1, w2, e0, e1, e2, delta2):
+    """Unit tangent t, ``a = w . t``, ``w_n``, ``|e|`` and the regularised ``s_n``, ``s_t``."""
+    elen = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    t0 = e0 / elen
+    t1 = e1 / elen
+    t2 = e2 / elen
+    a = w0 * t0 + w1 * t1 + w2 * t2
+    n0 = w0 - a * t0
+    n1 = w1 - a * t1
+    n2 = w2 - a * t2
+    sn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2 + delta2)
+    st = math.sqrt(a * a + delta2)
+    return t0, t1, t2, a, n0, n1, n2, elen, sn, st
 
 
-def _kinematics(
-    w: ArrayLike, tangent: ArrayLike, d: ArrayLike, rho: ArrayLike, mu: ArrayLike, model: Any
-) -> tuple[_Kinematics, DragLaw, DragLaw]:
+@njit(cache=True, inline="always")
+def rft_point(w0, w1, w2, e0, e1, e2, delta2, k, half_mu, gn, gt, dgn, dgt, f, dfw, dfe, jac):
+    """The resistive-force law at one point: ``f`` (3,) and, if ``jac``, ``dfw``, ``dfe`` (3, 3).
+
+    The one implementation of the formulas of :func:`drag_per_length_jacobian` (its Notes);
+    ``g = Re C`` and ``g' = dg/dRe`` come from the coefficient laws, evaluated at
+    ``Re = k s`` with the magnitudes of :func:`_rft_kinematics`. Writes into the given buffers.
+    """
+    t0, t1, t2, a, n0, n1, n2, elen, sn, st = _rft_kinematics(w0, w1, w2, e0, e1, e2, delta2)
+    pgt = np.pi * gt
+    f[0] = half_mu * (gn * n0 + pgt * (a * t0))
+    f[1] = half_mu * (gn * n1 + pgt * (a * t1))
+    f[2] = half_mu * (gn * n2 + pgt * (a * t2))
+    if not jac:
+        return
+    t = (t0, t1, t2)
+    wn = (n0, n1, n2)
+    alpha = dgn * k / sn
+    beta = np.pi * (gt + dgt * k * a * a / st)
+    ce = half_mu / elen
+    p = pgt - gn
+    gam = dgn * k * a / sn
+    dl = np.pi * dgt * k * a * a / st
+    for i in range(3):
+        for j in range(3):
+            q = (1.0 if i == j else 0.0) - t[i] * t[j]
+            wnwn = wn[i] * wn[j]
+            twn = t[i] * wn[j]
+            dfw[i, j] = half_mu * (gn * q + alpha * wnwn + beta * (t[i] * t[j]))
+            dfe[i, j] = ce * (p * (twn + a * q) - gam * wnwn + dl * twn)
+
+
+@njit(cache=True)
+def rft_magnitudes(w, e, delta2, sn, st):
+    """Regularised ``|w_n|`` and ``|w_t|`` (into ``sn``, ``st``) of points w (m, 3), e (m, 3)."""
+    for i in range(w.shape[0]):
+        out = _rft_kinematics(w[i, 0], w[i, 1], w[i, 2], e[i, 0], e[i, 1], e[i, 2], delta2)
+        sn[i] = out[8]
+        st[i] = out[9]
+
+
+@njit(cache=True)
+def _rft_arrays(w, e, delta2, k, half_mu, gn, gt, dgn, dgt, jac, f, dfw, dfe):
+    for i in range(w.shape[0]):
+        rft_point(
+            w[i, 0],
+            w[i, 1],
+            w[i, 2],
+            e[i, 0],
+            e[i, 1],
+            e[i, 2],
+            delta2,
+            k[i],
+            half_mu[i],
+            gn[i],
+            gt[i],
+            dgn[i],
+            dgt[i],
+            f[i],
+            dfw[i],
+            dfe[i],
+            jac,
+        )
+
+
+def _evaluate(
+    w: ArrayLike,
+    tangent: ArrayLike,
+    d: ArrayLike,
+    rho: ArrayLike,
+    mu: ArrayLike,
+    model: Any,
+    jacobian: bool,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     if not isinstance(model, DragModel):
         raise InputError(
             f"model must be a DragModel (see make_drag_model); got {type(model).__name__}"
@@ -736,24 +829,19 @@ def _kinematics(
     if np.any(elen == 0.0):
         bad = np.flatnonzero(elen == 0.0)[:5].tolist()
         raise InputError(f"tangent has zero length at rows {bad}: the segment has no direction")
-    t = e / elen[:, None]
-    a = np.einsum("ij,ij->i", wv, t)
-    wn = wv - a[:, None] * t
     delta2 = model.velocity_floor**2
-    sn = np.sqrt(np.einsum("ij,ij->i", wn, wn) + delta2)
-    st = np.sqrt(a * a + delta2)
-    k = rr * dd / mm
-    normal, tangential = model.normal_law, model.tangential_law
-    gn = normal.re_times_coefficient(k * sn)
-    gt = tangential.re_times_coefficient(k * st)
-    kin = _Kinematics(t, elen, a, wn, sn, st, k, 0.5 * mm, gn, gt)
-    return kin, normal, tangential
-
-
-def _force(kin: _Kinematics) -> FloatArray:
-    """f = mu/2 (g_n w_n + pi g_t w_t), the one expression both public functions use."""
-    wt = kin.a[:, None] * kin.t
-    return kin.half_mu[:, None] * (kin.gn[:, None] * kin.wn + np.pi * kin.gt[:, None] * wt)
+    sn, st = np.empty(n), np.empty(n)
+    rft_magnitudes(wv, e, delta2, sn, st)
+    k = np.ascontiguousarray(rr * dd / mm, dtype=np.float64)
+    gn, dgn = model.normal_law.reduced_pair(k * sn, jacobian)
+    gt, dgt = model.tangential_law.reduced_pair(k * st, jacobian)
+    f = np.empty((n, 3))
+    shape = (n, 3, 3) if jacobian else (n, 0, 0)
+    dfw, dfe = np.zeros(shape), np.zeros(shape)
+    half_mu = np.ascontiguousarray(0.5 * mm, dtype=np.float64)
+    if n:
+        _rft_arrays(wv, e, delta2, k, half_mu, gn, gt, dgn, dgt, jacobian, f, dfw, dfe)
+    return f, dfw, dfe
 
 
 def drag_per_length(
@@ -788,8 +876,7 @@ def drag_per_length(
     InputError
         Wrong shapes, non-finite values, non-positive d/rho/mu or a zero tangent.
     """
-    kin, _, _ = _kinematics(w, tangent, d, rho, mu, model)
-    return _force(kin)
+    return _evaluate(w, tangent, d, rho, mu, model, False)[0]
 
 
 def drag_per_length_jacobian(
@@ -826,29 +913,4 @@ def drag_per_length_jacobian(
 
     where s are the regularised magnitudes. Every term is bounded as w_n or w_t -> 0.
     """
-    kin, normal, tangential = _kinematics(w, tangent, d, rho, mu, model)
-    t, a, wn, sn, st, k = kin.t, kin.a, kin.wn, kin.sn, kin.st, kin.k
-    gn, gt = kin.gn, kin.gt
-    dgn = normal.re_times_coefficient_derivative(k * sn)
-    dgt = tangential.re_times_coefficient_derivative(k * st)
-    c = kin.half_mu
-
-    f = _force(kin)
-
-    eye = np.eye(3)
-    P = t[:, :, None] * t[:, None, :]
-    Q = eye - P
-    wnwn = wn[:, :, None] * wn[:, None, :]
-    twn = t[:, :, None] * wn[:, None, :]
-
-    df_dw = c[:, None, None] * (
-        gn[:, None, None] * Q
-        + (dgn * k / sn)[:, None, None] * wnwn
-        + (np.pi * (gt + dgt * k * a * a / st))[:, None, None] * P
-    )
-    df_dt = (c / kin.elen)[:, None, None] * (
-        (np.pi * gt - gn)[:, None, None] * (twn + a[:, None, None] * Q)
-        - (dgn * k * a / sn)[:, None, None] * wnwn
-        + (np.pi * dgt * k * a * a / st)[:, None, None] * twn
-    )
-    return f, df_dw, df_dt
+    return _evaluate(w, tangent, d, rho, mu, model, True)
