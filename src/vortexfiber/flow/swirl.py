@@ -65,6 +65,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from vortexfiber.flow.base import (
     AIR_DENSITY,
@@ -75,11 +76,6 @@ from vortexfiber.flow.base import (
     check_choice,
     check_real,
     check_sign,
-)
-from vortexfiber.flow.cylindrical import (
-    axisymmetric_gradient,
-    cylindrical_basis,
-    cylindrical_to_cartesian,
 )
 from vortexfiber.flow.wall import WallSurface, blend_tangent_to_wall, check_wall
 
@@ -103,48 +99,141 @@ LAMB_OSEEN_S_PEAK = _lamb_oseen_peak()
 LAMB_OSEEN_PEAK_RATIO = math.sqrt(LAMB_OSEEN_S_PEAK)
 
 
-def _lamb_oseen_shape(r: FloatArray, r_m: float) -> tuple[FloatArray, FloatArray]:
+_PROFILE_ID = {"rankine": 0, "lamb-oseen": 1, "burgers": 1, "vatistas": 2}
+
+
+@njit(cache=True, inline="always")
+def _lamb_oseen_point(r, r_m):
     """Normalised Lamb-Oseen profile: ``f / r`` (1/m) and ``f'`` (1/m), peak f(r_m) = 1."""
     s_star = LAMB_OSEEN_S_PEAK
     k = s_star / (-math.expm1(-s_star) * r_m)
     s = r * r * (s_star / (r_m * r_m))  # r^2 / r_c^2
-    pos = s > 0.0
-    s_safe = np.where(pos, s, 1.0)
-    phi = np.where(pos, -np.expm1(-s_safe) / s_safe, 1.0)  # (1 - e^-s) / s, -> 1 on the axis
-    return k * phi, k * (2.0 * np.exp(-s) - phi)
+    phi = -math.expm1(-s) / s if s > 0.0 else 1.0  # (1 - e^-s) / s, -> 1 on the axis
+    return k * phi, k * (2.0 * math.exp(-s) - phi)
 
 
-def _rankine_shape(r: FloatArray, r_m: float) -> tuple[FloatArray, FloatArray]:
+@njit(cache=True, inline="always")
+def _rankine_point(r, r_m):
     """Normalised Rankine profile: ``f / r`` and ``f'`` (1/m)."""
-    inside = r <= r_m
-    r_out = np.maximum(r, r_m)
-    over_r = np.where(inside, 1.0 / r_m, r_m / (r_out * r_out))
-    slope = np.where(inside, 1.0 / r_m, -r_m / (r_out * r_out))
-    return over_r, slope
+    if r <= r_m:
+        return 1.0 / r_m, 1.0 / r_m
+    return r_m / (r * r), -r_m / (r * r)
 
 
-def _vatistas_shape(r: FloatArray, r_m: float, n: float) -> tuple[FloatArray, FloatArray]:
+@njit(cache=True, inline="always")
+def _vatistas_point(r, r_m, n):
     """Normalised Vatistas profile (r_c = r_m): ``f / r`` and ``f'`` (1/m).
 
     Written with ``min(rho, 1 / rho)^(2 n)`` so that no power overflows far from the axis.
     """
     c = 2.0 ** (1.0 / n) / r_m
     rho = r / r_m
-    inside = rho <= 1.0
-    rho_in = np.minimum(rho, 1.0)
-    rho_out = np.maximum(rho, 1.0)
-    t_in = rho_in ** (2.0 * n)
-    p_in = (1.0 + t_in) ** (1.0 / n)
-    t_out = rho_out ** (-2.0 * n)
+    if rho <= 1.0:
+        t_in = rho ** (2.0 * n)
+        p_in = (1.0 + t_in) ** (1.0 / n)
+        return c / p_in, c * (1.0 - t_in) / ((1.0 + t_in) * p_in)
+    t_out = rho ** (-2.0 * n)
     q_out = (1.0 + t_out) ** (1.0 / n)
-    rho2 = rho_out * rho_out
-    over_r = np.where(inside, c / p_in, c / (rho2 * q_out))
-    slope = np.where(
-        inside,
-        c * (1.0 - t_in) / ((1.0 + t_in) * p_in),
-        c * (t_out - 1.0) / (rho2 * (1.0 + t_out) * q_out),
-    )
-    return over_r, slope
+    rho2 = rho * rho
+    return c / (rho2 * q_out), c * (t_out - 1.0) / (rho2 * (1.0 + t_out) * q_out)
+
+
+@njit(cache=True, inline="always")
+def _envelope_point(z, jet, decay, onset, lam):
+    """Axial envelope ``A`` and ``dA/dz`` (1/m) at one z (see SwirlFlow.envelope)."""
+    if lam == 0.0:  # L_d = inf: z-independent vortex
+        return 1.0, 0.0
+    zeta = z - jet
+    a_d = zeta / decay
+    a_u = math.log(lam) - zeta / onset
+    # overflow-free log(exp(a_d) + exp(a_u))
+    if a_d >= a_u:
+        log_den = a_d + math.log1p(math.exp(a_u - a_d))
+    else:
+        log_den = a_u + math.log1p(math.exp(a_d - a_u))
+    env = (1.0 + lam) * math.exp(-log_den)
+    w_d = math.exp(a_d - log_den)
+    w_u = math.exp(a_u - log_den)
+    return env, -env * (w_d / decay - w_u / onset)
+
+
+@njit(cache=True)
+def _envelope_loop(z, jet, decay, onset, lam, env, slope):
+    for i in range(z.shape[0]):
+        env[i], slope[i] = _envelope_point(z[i], jet, decay, onset, lam)
+
+
+@njit(cache=True)
+def swirl_kernel(
+    x, prof, r_m, vn, amp, ua, kappa, urad, strain, jet, decay, onset, lam, u, g, want
+):
+    """Velocity (and, if ``want``, gradient) of the analytic swirl at points x (n, 3).
+
+    One loop over points with the formulas of the module docstring; ``prof`` is 0 (Rankine),
+    1 (Lamb-Oseen), 2 (Vatistas) or 3 (Burgers: Lamb-Oseen swirl, Burgers strain).
+    """
+    for p in range(x.shape[0]):
+        xx = x[p, 0]
+        yy = x[p, 1]
+        z = x[p, 2]
+        r = math.hypot(xx, yy)
+        if r == 0.0:
+            c = 1.0
+            s = 0.0
+        else:
+            c = xx / r
+            s = yy / r
+        env, env_z = _envelope_point(z, jet, decay, onset, lam)
+        if prof == 0:
+            f_over_r, f_r = _rankine_point(r, r_m)
+        elif prof == 2:
+            f_over_r, f_r = _vatistas_point(r, r_m, vn)
+        else:
+            f_over_r, f_r = _lamb_oseen_point(r, r_m)
+        ut_over_r = amp * f_over_r * env
+        u_t = ut_over_r * r
+        gauss = math.exp(-(r * r) / (r_m * r_m))
+        u_z = ua * (1.0 - kappa * gauss)
+        uz_r = ua * kappa * 2.0 * r / (r_m * r_m) * gauss
+        uz_z = 0.0
+        if prof == 3:
+            ur_over_r = -0.5 * strain
+            ur_r = ur_over_r
+            ur_z = 0.0
+            u_z = u_z + strain * (z - jet)
+            uz_z = uz_z + strain
+        else:
+            h_over_r, h_r = _lamb_oseen_point(r, r_m)
+            ur_over_r = -urad * h_over_r * env
+            ur_r = -urad * h_r * env
+            ur_z = -urad * h_over_r * r * env_z
+        u_r = ur_over_r * r
+        u[p, 0] = c * u_r - s * u_t
+        u[p, 1] = s * u_r + c * u_t
+        u[p, 2] = u_z
+        if not want:
+            continue
+        # G = R m R^T, m = [[ur_r, -ut/r, ur_z], [ut_r, ur/r, ut_z], [uz_r, 0, uz_z]]
+        m00 = ur_r
+        m01 = -ut_over_r
+        m02 = ur_z
+        m10 = amp * f_r * env
+        m11 = ur_over_r
+        m12 = amp * f_over_r * r * env_z
+        m20 = uz_r
+        m21 = 0.0
+        cc = c * c
+        ss = s * s
+        cs = c * s
+        g[p, 0, 0] = cc * m00 - cs * (m01 + m10) + ss * m11
+        g[p, 0, 1] = cs * (m00 - m11) + cc * m01 - ss * m10
+        g[p, 1, 0] = cs * (m00 - m11) + cc * m10 - ss * m01
+        g[p, 1, 1] = ss * m00 + cs * (m01 + m10) + cc * m11
+        g[p, 0, 2] = c * m02 - s * m12
+        g[p, 1, 2] = s * m02 + c * m12
+        g[p, 2, 0] = c * m20 - s * m21
+        g[p, 2, 1] = s * m20 + c * m21
+        g[p, 2, 2] = uz_z
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -264,27 +353,21 @@ class SwirlFlow(BaseFlowField):
 
     # -- profiles -------------------------------------------------------------------------
 
-    def _tangential_shape(self, r: FloatArray) -> tuple[FloatArray, FloatArray]:
-        if self.profile == "rankine":
-            return _rankine_shape(r, self.core_radius)
-        if self.profile == "vatistas":
-            return _vatistas_shape(r, self.core_radius, self.vatistas_n)
-        return _lamb_oseen_shape(r, self.core_radius)
-
     def envelope(self, z: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Axial envelope ``A(z)`` of the swirl (max 1 at the jet plane) and ``dA/dz`` (1/m)."""
-        zeta = z - self.jet_plane_z
-        lam = self._lambda
-        if lam == 0.0:  # L_d = inf: z-independent vortex
-            return np.ones_like(zeta), np.zeros_like(zeta)
-        a_d = zeta / self.swirl_decay_length
-        a_u = math.log(lam) - zeta / self.swirl_onset_length
-        log_den = np.logaddexp(a_d, a_u)  # overflow-free log(exp(a_d) + exp(a_u))
-        env = (1.0 + lam) * np.exp(-log_den)
-        w_d = np.exp(a_d - log_den)
-        w_u = np.exp(a_u - log_den)
-        slope = -env * (w_d / self.swirl_decay_length - w_u / self.swirl_onset_length)
-        return env, slope
+        za = np.asarray(z, dtype=np.float64)
+        flat = np.ascontiguousarray(za.reshape(-1))
+        env, slope = np.empty_like(flat), np.empty_like(flat)
+        _envelope_loop(
+            flat,
+            self.jet_plane_z,
+            self.swirl_decay_length,
+            self.swirl_onset_length,
+            self._lambda,
+            env,
+            slope,
+        )
+        return env.reshape(za.shape), slope.reshape(za.shape)
 
     @property
     def strain_rate(self) -> float:
@@ -313,50 +396,29 @@ class SwirlFlow(BaseFlowField):
     def _evaluate(
         self, x: FloatArray, t: float, gradient: bool
     ) -> tuple[FloatArray, FloatArray | None]:
-        r, c, s = cylindrical_basis(x)
-        z = x[:, 2]
-        env, env_z = self.envelope(z)
-        r_m = self.core_radius
-
-        amp = self.swirl_direction * self.peak_tangential_velocity
-        f_over_r, f_r = self._tangential_shape(r)
-        ut_over_r = amp * f_over_r * env
-        u_t = ut_over_r * r
-
-        gauss = np.exp(-(r * r) / (r_m * r_m))
-        u_z = self.axial_velocity * (1.0 - self.axial_deficit * gauss)
-        uz_r = self.axial_velocity * self.axial_deficit * 2.0 * r / (r_m * r_m) * gauss
-        uz_z = np.zeros_like(r)
-
-        if self.profile == "burgers":
-            a = self.strain_rate
-            ur_over_r = np.full_like(r, -0.5 * a)
-            ur_r = ur_over_r
-            ur_z = np.zeros_like(r)
-            u_z = u_z + a * (z - self.jet_plane_z)
-            uz_z = uz_z + a
-        else:
-            h_over_r, h_r = _lamb_oseen_shape(r, r_m)
-            ur_over_r = -self.radial_velocity * h_over_r * env
-            ur_r = -self.radial_velocity * h_r * env
-            ur_z = -self.radial_velocity * h_over_r * r * env_z
-        u_r = ur_over_r * r
-
-        u = cylindrical_to_cartesian(c, s, u_r, u_t, u_z)
-        grad = None
-        if gradient:
-            grad = axisymmetric_gradient(
-                c,
-                s,
-                ur_r=ur_r,
-                ur_over_r=ur_over_r,
-                ur_z=ur_z,
-                ut_r=amp * f_r * env,
-                ut_over_r=ut_over_r,
-                ut_z=amp * f_over_r * r * env_z,
-                uz_r=uz_r,
-                uz_z=uz_z,
-            )
+        n = x.shape[0]
+        u = np.empty((n, 3))
+        g = np.empty((n, 3, 3) if gradient else (0, 3, 3))
+        prof = 3 if self.profile == "burgers" else _PROFILE_ID[self.profile]
+        swirl_kernel(
+            np.ascontiguousarray(x, dtype=np.float64),
+            prof,
+            self.core_radius,
+            float(self.vatistas_n),
+            float(self.swirl_direction * self.peak_tangential_velocity),
+            self.axial_velocity,
+            self.axial_deficit,
+            self.radial_velocity,
+            self.strain_rate,
+            self.jet_plane_z,
+            self.swirl_decay_length,
+            self.swirl_onset_length,
+            self._lambda,
+            u,
+            g,
+            gradient,
+        )
+        grad = g if gradient else None
         if self.wall is not None:
             u, grad = blend_tangent_to_wall(x, u, grad, self.wall, self.wall_layer)
         return u, grad

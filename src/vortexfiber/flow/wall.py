@@ -23,6 +23,7 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numba import njit
 
 from vortexfiber.errors import ConfigError, InputError
 from vortexfiber.flow.base import FloatArray
@@ -49,12 +50,60 @@ def check_wall(wall: object) -> WallSurface | None:
     return wall  # type: ignore[return-value]
 
 
+@njit(cache=True, inline="always")
+def _smoothstep5_point(s):
+    q = min(max(s, 0.0), 1.0)
+    return q * q * q * (10.0 + q * (-15.0 + 6.0 * q)), 30.0 * q * q * (1.0 - q) * (1.0 - q)
+
+
+@njit(cache=True)
+def _smoothstep5_loop(s, value, slope):
+    for i in range(s.shape[0]):
+        value[i], slope[i] = _smoothstep5_point(s[i])
+
+
 def smoothstep5(s: FloatArray) -> tuple[FloatArray, FloatArray]:
     """C2 quintic step ``S(s)`` on [0, 1] (0 below, 1 above) and its derivative ``S'(s)``."""
-    q = np.clip(s, 0.0, 1.0)
-    value = q * q * q * (10.0 + q * (-15.0 + 6.0 * q))
-    slope = 30.0 * q * q * (1.0 - q) * (1.0 - q)
-    return value, slope
+    a = np.asarray(s, dtype=np.float64)
+    flat = np.ascontiguousarray(a.reshape(-1))
+    value, slope = np.empty_like(flat), np.empty_like(flat)
+    _smoothstep5_loop(flat, value, slope)
+    return value.reshape(a.shape), slope.reshape(a.shape)
+
+
+@njit(cache=True)
+def blend_kernel(u, grad, d, normal, hess, layer, want_grad):
+    """In place: ``u <- u - w (u . n) n`` and, if ``want_grad``, its exact gradient into grad.
+
+    One loop over points with the formulas of the module docstring.
+    """
+    for p in range(u.shape[0]):
+        step, step_slope = _smoothstep5_point(d[p] / layer)
+        w = 1.0 - step
+        n0 = normal[p, 0]
+        n1 = normal[p, 1]
+        n2 = normal[p, 2]
+        u0 = u[p, 0]
+        u1 = u[p, 1]
+        u2 = u[p, 2]
+        un = u0 * n0 + u1 * n1 + u2 * n2
+        wun = w * un
+        if want_grad:
+            w_slope = -step_slope / layer
+            for j in range(3):
+                # d(u.n)/dx_j = G_kj n_k + u_k K_kj
+                dun = (
+                    grad[p, 0, j] * n0
+                    + grad[p, 1, j] * n1
+                    + grad[p, 2, j] * n2
+                    + (u0 * hess[p, 0, j] + u1 * hess[p, 1, j] + u2 * hess[p, 2, j])
+                )
+                outer = w_slope * un * normal[p, j] + w * dun
+                for i in range(3):
+                    grad[p, i, j] = grad[p, i, j] - normal[p, i] * outer - wun * hess[p, i, j]
+        u[p, 0] = u0 - wun * n0
+        u[p, 1] = u1 - wun * n1
+        u[p, 2] = u2 - wun * n2
 
 
 def blend_tangent_to_wall(
@@ -82,27 +131,20 @@ def blend_tangent_to_wall(
     Returns
     -------
     u_w, grad_w
-        The blended velocity (n, 3) and, if ``grad`` was given, its exact gradient (n, 3, 3).
+        The blended velocity (n, 3) and, if ``grad`` was given, its exact gradient (n, 3, 3)
+        (new arrays; ``u`` and ``grad`` are not modified).
     """
     n_pts = x.shape[0]
     d, normal, hess = wall.signed_distance(x)
-    d = np.asarray(d, dtype=np.float64)
-    normal = np.asarray(normal, dtype=np.float64)
-    hess = np.asarray(hess, dtype=np.float64)
+    d = np.ascontiguousarray(d, dtype=np.float64)
+    normal = np.ascontiguousarray(normal, dtype=np.float64)
+    hess = np.ascontiguousarray(hess, dtype=np.float64)
     if d.shape != (n_pts,) or normal.shape != (n_pts, 3) or hess.shape != (n_pts, 3, 3):
         raise InputError(
             "wall.signed_distance(points) must return d (n,), normal (n, 3) and hessian "
             f"(n, 3, 3) for n = {n_pts}; got {d.shape}, {normal.shape}, {hess.shape}"
         )
-    step, step_slope = smoothstep5(d / layer)
-    w = 1.0 - step
-    un = np.einsum("ni,ni->n", u, normal)
-    u_w = u - (w * un)[:, None] * normal
-    if grad is None:
-        return u_w, None
-    w_slope = -step_slope / layer
-    # d(u.n)/dx_j = G_kj n_k + u_k K_kj
-    dun = np.einsum("nkj,nk->nj", grad, normal) + np.einsum("nk,nkj->nj", u, hess)
-    outer = (w_slope * un)[:, None] * normal + w[:, None] * dun
-    grad_w = grad - normal[:, :, None] * outer[:, None, :] - (w * un)[:, None, None] * hess
-    return u_w, grad_w
+    u_w = np.array(u, dtype=np.float64, order="C")
+    grad_w = np.zeros((0, 3, 3)) if grad is None else np.array(grad, dtype=np.float64, order="C")
+    blend_kernel(u_w, grad_w, d, normal, hess, float(layer), grad is not None)
+    return u_w, (None if grad is None else grad_w)
