@@ -69,6 +69,9 @@ def _meridian_point(
     for k in range(vtx_p.shape[0]):
         wr = qr - vtx_p[k, 0]
         wz = qz - vtx_p[k, 1]
+        dv2 = wr * wr + wz * wz
+        if dv2 > best * best:  # cheap rejection before the square root
+            continue
         dv = math.hypot(wr, wz)
         if dv < best:
             best = dv

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 
 from vortexfiber.errors import InputError
 from vortexfiber.loads.base import LoadTerms
@@ -40,18 +41,66 @@ class Wall(Protocol):
         ...
 
 
+@njit(cache=True, inline="always")
+def _penalty_point(g, k, delta):
+    """p(g) and dp/dg at one gap (the formulas of the module docstring)."""
+    if g < 0.0:
+        return k * (0.5 * delta - g), -k
+    if g < delta:
+        return k * (delta - g) ** 2 / (2.0 * delta), -k * (delta - g) / delta
+    return 0.0, 0.0
+
+
+@njit(cache=True)
+def _penalty_loop(g, k, delta, p, dp):
+    for i in range(g.shape[0]):
+        p[i], dp[i] = _penalty_point(g[i], k, delta)
+
+
 def penalty(g: np.ndarray, k: float, delta: float) -> tuple[np.ndarray, np.ndarray]:
     """Contact pressure per length p(g) (N/m) and dp/dg (N/m^2), C1 in g."""
-    g = np.asarray(g, dtype=float)
-    p = np.zeros_like(g)
-    dp = np.zeros_like(g)
-    pen = g < 0
-    soft = (g >= 0) & (g < delta)
-    p[pen] = k * (0.5 * delta - g[pen])
-    dp[pen] = -k
-    p[soft] = k * (delta - g[soft]) ** 2 / (2 * delta)
-    dp[soft] = -k * (delta - g[soft]) / delta
-    return p, dp
+    a = np.asarray(g, dtype=float)
+    flat = np.ascontiguousarray(a.reshape(-1))
+    p, dp = np.empty_like(flat), np.empty_like(flat)
+    _penalty_loop(flat, float(k), float(delta), p, dp)
+    return p.reshape(a.shape), dp.reshape(a.shape)
+
+
+@njit(cache=True)
+def contact_kernel(d, normal, hess, radius, k, delta, ell, tangent, p, force, jac, info):
+    """Penalty pressure ``p``, nodal forces and node blocks ``l (p' n n^T + p H)``, diagnostics.
+
+    ``force`` (n, 6) and ``jac`` (n, 6, 6) are zeroed arrays; only their translational parts
+    are written.
+
+    ``info`` gets the largest penetration, the smallest gap, the number of nodes in contact
+    and the total contact force per length times length.
+    """
+    pen = 0.0
+    gmin = np.inf
+    count = 0
+    total = 0.0
+    for i in range(d.shape[0]):
+        g = d[i] - radius
+        pi, dpi = _penalty_point(g, k, delta)
+        p[i] = pi
+        lp = ell[i] * pi
+        for a in range(3):
+            force[i, a] = lp * normal[i, a]
+        if tangent:
+            ld = ell[i] * dpi
+            for a in range(3):
+                for b in range(3):
+                    jac[i, a, b] = ld * normal[i, a] * normal[i, b] + lp * hess[i, a, b]
+        pen = max(pen, -g)
+        gmin = min(gmin, g)
+        if pi > 0.0:
+            count += 1
+        total += lp
+    info[0] = pen
+    info[1] = gmin
+    info[2] = count
+    info[3] = total
 
 
 @dataclass
@@ -117,18 +166,28 @@ class PenaltyContact:
         velocities: np.ndarray | None = None,
     ) -> LoadTerms:
         x = state.positions
-        g, n, hess = self.gaps(x)
-        p, dp = penalty(g, self.stiffness, self.smoothing)
+        d, n, hess = self.wall.signed_distance(x)
         ell = rod.segment_lengths()
-        force = np.zeros((len(x), 6))
-        force[:, :3] = (ell * p)[:, None] * n
-        jac = None
+        nn = len(x)
+        p = np.empty(nn)
+        force = np.zeros((nn, 6))
+        jac = np.zeros((nn, 6, 6)) if tangent else None
+        vals = np.zeros(4)
+        contact_kernel(
+            np.ascontiguousarray(d, dtype=np.float64),
+            np.ascontiguousarray(n, dtype=np.float64),
+            np.ascontiguousarray(hess, dtype=np.float64),
+            float(self.radius),
+            float(self.stiffness),
+            float(self.smoothing),
+            np.ascontiguousarray(ell, dtype=np.float64),
+            tangent,
+            p,
+            force,
+            jac if jac is not None else np.zeros((0, 6, 6)),
+            vals,
+        )
         active = p > 0
-        if tangent:
-            jac = np.zeros((len(x), 6, 6))
-            jac[:, :3, :3] = ell[:, None, None] * (
-                dp[:, None, None] * n[:, :, None] * n[:, None, :] + p[:, None, None] * hess
-            )
         damp = None
         if self.friction > 0 and velocities is not None and np.any(active):
             v = velocities
@@ -144,12 +203,11 @@ class PenaltyContact:
                 damp[:, :3, :3] = -c[:, None, None] * (
                     proj - vt[:, :, None] * vt[:, None, :] / (s * s)[:, None, None]
                 )
-        penetration = float(np.max(np.maximum(-g, 0.0))) if len(g) else 0.0
         info = {
-            "max_penetration": penetration,
-            "min_gap": float(np.min(g)),
-            "contact_nodes": int(np.count_nonzero(active)),
-            "contact_force": float(np.sum(ell * p)),
+            "max_penetration": float(vals[0]) if nn else 0.0,
+            "min_gap": float(vals[1]),
+            "contact_nodes": int(vals[2]),
+            "contact_force": float(vals[3]),
         }
         self.last_info = info
         return LoadTerms(force=force, node_jacobian=jac, info=info, node_damping=damp)
