@@ -212,6 +212,8 @@ class Model:
     ) -> tuple[np.ndarray, np.ndarray | None, list[LoadTerms]]:
         """Residual (6n,) and banded tangent (34, 6n) (see assembly); fixed DOFs get identity rows.
 
+        The band array is in Fortran order, as LAPACK takes it.
+
         ``extra`` are further external terms (for example inertia in dynamics) added like loads.
         In time integration the velocities depend on the unknown configuration: the tangent of
         the rod and its loads is then ``stiffness_scale * (K + velocity_factor * C)`` with
@@ -221,7 +223,11 @@ class Model:
         rod = self.rod
         n6 = rod.n_dofs
         r = np.zeros(n6)
-        ab = np.zeros((ROWS, n6)) if tangent else np.zeros((1, 1))
+        # Fortran order: LAPACK's dgbtrf factorises it in place (a C-ordered band is transposed
+        # into a copy first, which costs more than the factorisation), and each column of the
+        # band is contiguous for the assembly. The dummy is Fortran-only too (one compiled
+        # specialisation of the assembly kernels).
+        ab = np.zeros((ROWS, n6), order="F") if tangent else np.zeros((2, 2), order="F")
         assemble_internal(
             state.positions,
             state.quaternions,

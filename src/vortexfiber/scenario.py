@@ -140,7 +140,11 @@ def graded_arc_length(length: float, n: int, grading: float) -> np.ndarray:
     target = length / (grading * length / n)  # sum of q^i for i < n
 
     def total(q: float) -> float:
-        return n if abs(q - 1) < 1e-14 else (q**n - 1) / (q - 1)
+        if abs(q - 1) < 1e-14:
+            return n
+        if n * math.log(q) > 700.0:  # q**n would overflow a float (fine meshes, q ~ 2)
+            return math.inf
+        return (q**n - 1) / (q - 1)
 
     lo, hi = (1.0, 2.0) if grading < 1 else (0.0, 1.0)
     if grading < 1:

@@ -413,6 +413,33 @@ class BlendedLaw(DragLaw):
                 out[m_mid] = c * (1.0 + dy)
         return out
 
+    def reduced_pair(
+        self, re: FloatArray, derivative: bool = True
+    ) -> tuple[FloatArray, FloatArray]:
+        # the branch masks once for both values (and no masking when one branch has them all)
+        if re.size == 0 or not re.min() > 0.0:
+            return super().reduced_pair(re, derivative)
+        m_lo = re < self.re_low
+        m_hi = re >= self.re_high
+        if m_hi.all():
+            return self.high.reduced_pair(re, derivative)
+        if m_lo.all():
+            return self.low.reduced_pair(re, derivative)
+        g = np.empty_like(re)
+        dg = np.zeros_like(re)
+        for law, mask in ((self.low, m_lo), (self.high, m_hi)):
+            if np.any(mask):
+                g[mask], dg[mask] = law.reduced_pair(re[mask], derivative)
+        m_mid = ~(m_lo | m_hi)
+        if np.any(m_mid):
+            r = re[m_mid]
+            y, dy = self._bridge(r)
+            c = np.exp(y)
+            g[m_mid] = r * c
+            if derivative:
+                dg[m_mid] = c * (1.0 + dy)
+        return g, dg
+
     def _coefficient(self, re: FloatArray) -> FloatArray:
         return self._piecewise(re, 0)
 
