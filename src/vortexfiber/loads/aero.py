@@ -21,7 +21,7 @@ from numba import njit
 from vortexfiber.errors import InputError
 from vortexfiber.flow.base import FlowField
 from vortexfiber.loads.base import LoadTerms
-from vortexfiber.loads.drag import DEFAULT_DRAG_MODEL, DragModel, rft_magnitudes, rft_point
+from vortexfiber.loads.drag import DEFAULT_DRAG_MODEL, DragModel, _rft_kinematics, rft_point
 from vortexfiber.rod.mesh import Rod, RodState
 
 __all__ = ["AirDrag"]
@@ -110,13 +110,21 @@ class AirDrag:
         """One compiled pass over the elements: (force, jac, damp, dom, info)."""
         ne = len(x) - 1
         flow = self.flow
-        wflat, grad = self.relative_velocity(x, velocities, time, want_jac)
-        if grad is None:
-            grad = np.zeros((0, 3, 3))
-        e = np.repeat(x[1:] - x[:-1], 2, axis=0)
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        pts = np.empty((2 * ne, 3))
+        gauss_points(x, pts)
+        if want_jac:
+            u, grad = flow.velocity_and_gradient(pts, time)
+        else:
+            u, grad = flow.velocity(pts, time), np.zeros((0, 3, 3))
+        v = np.zeros((0, 3)) if velocities is None else np.ascontiguousarray(velocities, float)
         delta2 = self.model.velocity_floor**2
+        wflat = np.empty((2 * ne, 3))
         sn, st = np.empty(2 * ne), np.empty(2 * ne)
-        rft_magnitudes(wflat, e, delta2, sn, st)
+        relative_and_magnitudes(
+            x, pts, np.ascontiguousarray(u, dtype=np.float64), self.frame_rotation, v, delta2,
+            wflat, sn, st,
+        )  # fmt: skip
         k = flow.density * self.diameter / flow.viscosity
         deriv = want_jac or want_damp or want_dom
         gn, dgn = self.model.normal_law.reduced_pair(k * sn, deriv)
@@ -127,9 +135,10 @@ class AirDrag:
         dom = np.zeros((ne + 1, 6) if want_dom else (0, 6))
         info = np.zeros(3)
         drag_elements(
-            np.ascontiguousarray(x, dtype=np.float64),
+            x,
             wflat,
-            grad,
+            np.ascontiguousarray(grad, dtype=np.float64),
+            self.frame_rotation,
             delta2,
             k,
             0.5 * flow.viscosity,
@@ -206,6 +215,7 @@ def drag_elements(
     x,
     w,
     grad,
+    omega,
     delta2,
     k,
     half_mu,
@@ -225,8 +235,9 @@ def drag_elements(
 ):
     """Nodal drag forces, element Jacobian and damping blocks, d force / d Omega, diagnostics.
 
-    ``w`` (2 ne, 3) relative velocities at the Gauss points, ``grad`` (2 ne, 3, 3) their
-    gradient in the fibre frame (when ``want_jac``), ``g`` and ``g'`` of the coefficient laws
+    ``w`` (2 ne, 3) relative velocities at the Gauss points, ``grad`` (2 ne, 3, 3) the air
+    velocity gradient there (when ``want_jac``; the frame rotation ``omega`` adds
+    ``-omega e_z x`` to it), ``g`` and ``g'`` of the coefficient laws
     there; outputs are added into the zeroed arrays. ``info`` gets the total nodal drag, the
     largest drag per length and the largest relative air speed.
     """
@@ -302,13 +313,12 @@ def drag_elements(
                     dom[e, i] += wq * na * d
                     dom[e + 1, i] += wq * nb * d
             if want_jac:
+                # G = grad u - omega [e_z x]: G_01 += omega, G_10 -= omega
                 for i in range(3):
                     for j in range(3):
-                        mg[i, j] = (
-                            dfw[i, 0] * grad[p, 0, j]
-                            + dfw[i, 1] * grad[p, 1, j]
-                            + dfw[i, 2] * grad[p, 2, j]
-                        )
+                        g0 = grad[p, 0, j] + (omega if j == 1 else 0.0)
+                        g1 = grad[p, 1, j] - (omega if j == 0 else 0.0)
+                        mg[i, j] = dfw[i, 0] * g0 + dfw[i, 1] * g1 + dfw[i, 2] * grad[p, 2, j]
                 # d F_I / d x_J = sum_g W l N_I [df/dw G N_J + df/de s_J] + W N_I f (x) unit s_J
                 for bi in range(2):
                     ni = na if bi == 0 else nb
@@ -338,3 +348,40 @@ def drag_elements(
     info[0] = total
     info[1] = fmax
     info[2] = wmax
+
+
+@njit(cache=True)
+def gauss_points(x, pts):
+    """The two Gauss points of every element chord into ``pts`` (2 ne, 3)."""
+    for e in range(x.shape[0] - 1):
+        for g in range(2):
+            xi = GAUSS_XI[g]
+            for k in range(3):
+                pts[2 * e + g, k] = x[e, k] + xi * (x[e + 1, k] - x[e, k])
+
+
+@njit(cache=True)
+def relative_and_magnitudes(x, pts, u, omega, v, delta2, w, sn, st):
+    """``w = u - omega e_z x p - v(p)`` at the Gauss points (``v`` nodal, or empty: at rest)
+    and the regularised normal and tangential magnitudes of the drag law."""
+    has_v = v.shape[0] > 0
+    for e in range(x.shape[0] - 1):
+        e0 = x[e + 1, 0] - x[e, 0]
+        e1 = x[e + 1, 1] - x[e, 1]
+        e2 = x[e + 1, 2] - x[e, 2]
+        for g in range(2):
+            p = 2 * e + g
+            w0 = u[p, 0] + omega * pts[p, 1]
+            w1 = u[p, 1] - omega * pts[p, 0]
+            w2 = u[p, 2]
+            if has_v:
+                xi = GAUSS_XI[g]
+                w0 -= v[e, 0] + xi * (v[e + 1, 0] - v[e, 0])
+                w1 -= v[e, 1] + xi * (v[e + 1, 1] - v[e, 1])
+                w2 -= v[e, 2] + xi * (v[e + 1, 2] - v[e, 2])
+            w[p, 0] = w0
+            w[p, 1] = w1
+            w[p, 2] = w2
+            out = _rft_kinematics(w0, w1, w2, e0, e1, e2, delta2)
+            sn[p] = out[8]
+            st[p] = out[9]
