@@ -154,6 +154,9 @@ def main() -> int:
     ap.add_argument("--elements", type=int, default=400)
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     ap.add_argument("--cold", action="store_true", help="also measure the cold start")
+    ap.add_argument(
+        "--sizes", default="100,200,400,800,1600", help="element counts of part 2 (comma list)"
+    )
     args = ap.parse_args()
     repeat = 30 if args.quick else 200
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -183,7 +186,7 @@ def main() -> int:
         f"{m['whirl_iteration'] / m['floor']:.2f}"
     )
 
-    ns = [100, 200, 400, 800, 1600]
+    ns = [int(v) for v in args.sizes.split(",")]
     times = scaling(ns, max(10, repeat // 5))
     print("\n2. residual + tangent against elements")
     for k, t in zip(ns, times, strict=True):

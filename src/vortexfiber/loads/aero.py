@@ -122,8 +122,8 @@ class AirDrag:
         wflat = np.empty((2 * ne, 3))
         sn, st = np.empty(2 * ne), np.empty(2 * ne)
         relative_and_magnitudes(
-            x, pts, np.ascontiguousarray(u, dtype=np.float64), self.frame_rotation, v, delta2,
-            wflat, sn, st,
+            x, pts, np.ascontiguousarray(u, dtype=np.float64), float(self.frame_rotation), v,
+            float(delta2), wflat, sn, st,
         )  # fmt: skip
         k = flow.density * self.diameter / flow.viscosity
         deriv = want_jac or want_damp or want_dom
@@ -138,15 +138,15 @@ class AirDrag:
             x,
             wflat,
             np.ascontiguousarray(grad, dtype=np.float64),
-            self.frame_rotation,
-            delta2,
-            k,
-            0.5 * flow.viscosity,
+            float(self.frame_rotation),
+            float(delta2),
+            float(k),
+            0.5 * float(flow.viscosity),
             gn,
             gt,
             dgn,
             dgt,
-            scale,
+            float(scale),
             want_jac,
             want_damp,
             want_dom,
