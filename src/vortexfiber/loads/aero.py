@@ -182,12 +182,16 @@ class AirDrag:
         }
         self.last_info = info
         if want_dom:
-            self._omega_cache = (x.copy(), self.frame_rotation, scale, t, dom)
+            self._omega_cache = (x.copy(), self._cache_key(scale, t), dom)
         if not tangent:
             return LoadTerms(force=force, info=info)
         if velocities is not None:
             return LoadTerms(force=force, element_jacobian=jac, info=info, element_damping=damp)
         return LoadTerms(force=force, element_jacobian=jac, info=info)
+
+    def _cache_key(self, scale: float, time: float) -> tuple:
+        """Everything besides the positions that d force / d Omega depends on."""
+        return (self.frame_rotation, scale, time, id(self.flow), self.diameter, self.model)
 
     def omega_derivative(self, rod: Rod, state: RodState, load_factor: float = 1.0) -> np.ndarray:
         """d force / d frame_rotation, (n, 6): the drag's sensitivity to the whirl rate.
@@ -200,13 +204,11 @@ class AirDrag:
         c = self._omega_cache
         if (
             c is not None
-            and c[1] == self.frame_rotation
-            and c[2] == scale
-            and c[3] == self.time
+            and c[1] == self._cache_key(scale, self.time)
             and c[0].shape == x.shape
             and np.array_equal(c[0], x)
         ):
-            return c[4].copy()
+            return c[2].copy()
         return self._terms(x, None, self.time, scale, False, False, True)[3]
 
 
