@@ -202,25 +202,36 @@ class Rod:
         return RodState(np.array(self.nodes), np.array(self.reference_quaternions))
 
     def segment_lengths(self) -> np.ndarray:
-        """Length of the rigid micro-segment of each node (n,): half of each adjacent element."""
-        half = 0.5 * self.lengths
-        seg = np.zeros(self.n_nodes)
-        seg[:-1] += half
-        seg[1:] += half
-        return seg
+        """Length of the rigid micro-segment of each node (n,): half of each adjacent element.
+
+        Computed once (the rod's reference never changes); each call returns a fresh copy.
+        """
+        cached = self.__dict__.get("_segment_lengths")
+        if cached is None:
+            half = 0.5 * self.lengths
+            cached = np.zeros(self.n_nodes)
+            cached[:-1] += half
+            cached[1:] += half
+            object.__setattr__(self, "_segment_lengths", cached)
+        return cached.copy()
 
     def lumped_inertia(self) -> tuple[np.ndarray, np.ndarray]:
         """Mass (n,) in kg and rotary inertia about the node (n, 3) in kg m^2 (material axes).
 
         Each micro-segment is a rigid cylinder of length l: rotary inertia per length times l,
-        plus ``m l^2 / 12`` about the two section axes (paper eq. 1-2 mass terms).
+        plus ``m l^2 / 12`` about the two section axes (paper eq. 1-2 mass terms). Computed
+        once; each call returns fresh copies.
         """
-        mu, rot = self.section.inertia_per_length()
-        seg = self.segment_lengths()
-        mass = mu * seg
-        inertia = seg[:, None] * rot[None, :]
-        inertia[:, 1:] += (mass * seg**2 / 12.0)[:, None]
-        return mass, inertia
+        cached = self.__dict__.get("_lumped_inertia")
+        if cached is None:
+            mu, rot = self.section.inertia_per_length()
+            seg = self.segment_lengths()
+            mass = mu * seg
+            inertia = seg[:, None] * rot[None, :]
+            inertia[:, 1:] += (mass * seg**2 / 12.0)[:, None]
+            cached = (mass, inertia)
+            object.__setattr__(self, "_lumped_inertia", cached)
+        return cached[0].copy(), cached[1].copy()
 
     def strains(self, state: RodState) -> tuple[np.ndarray, np.ndarray]:
         """Force strains Gamma (ne, 3) and curvatures kappa (ne, 3, 1/m) of a state."""
