@@ -102,7 +102,7 @@ LAMB_OSEEN_PEAK_RATIO = math.sqrt(LAMB_OSEEN_S_PEAK)
 _PROFILE_ID = {"rankine": 0, "lamb-oseen": 1, "burgers": 1, "vatistas": 2}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lamb_oseen_point(r, r_m):
     """Normalised Lamb-Oseen profile: ``f / r`` (1/m) and ``f'`` (1/m), peak f(r_m) = 1."""
     s_star = LAMB_OSEEN_S_PEAK
@@ -112,7 +112,7 @@ def _lamb_oseen_point(r, r_m):
     return k * phi, k * (2.0 * math.exp(-s) - phi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rankine_point(r, r_m):
     """Normalised Rankine profile: ``f / r`` and ``f'`` (1/m)."""
     if r <= r_m:
@@ -120,7 +120,7 @@ def _rankine_point(r, r_m):
     return r_m / (r * r), -r_m / (r * r)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _vatistas_point(r, r_m, n):
     """Normalised Vatistas profile (r_c = r_m): ``f / r`` and ``f'`` (1/m).
 
@@ -138,7 +138,7 @@ def _vatistas_point(r, r_m, n):
     return c / (rho2 * q_out), c * (t_out - 1.0) / (rho2 * (1.0 + t_out) * q_out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _envelope_point(z, jet, decay, onset, lam):
     """Axial envelope ``A`` and ``dA/dz`` (1/m) at one z (see SwirlFlow.envelope)."""
     if lam == 0.0:  # L_d = inf: z-independent vortex

@@ -50,7 +50,7 @@ def check_wall(wall: object) -> WallSurface | None:
     return wall  # type: ignore[return-value]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _smoothstep5_point(s):
     q = min(max(s, 0.0), 1.0)
     return q * q * q * (10.0 + q * (-15.0 + 6.0 * q)), 30.0 * q * q * (1.0 - q) * (1.0 - q)

@@ -41,7 +41,7 @@ class Wall(Protocol):
         ...
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _penalty_point(g, k, delta):
     """p(g) and dp/dg at one gap (the formulas of the module docstring)."""
     if g < 0.0:

@@ -750,7 +750,7 @@ def _as_positive(x: ArrayLike, name: str, unit: str, n: int) -> FloatArray:
     return np.broadcast_to(a, (n,))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rft_kinematics(w0, w1, w2, e0, e1, e2, delta2):
     """Unit tangent t, ``a = w . t``, ``w_n``, ``|e|`` and the regularised ``s_n``, ``s_t``."""
     elen = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
@@ -766,7 +766,7 @@ def _rft_kinematics(w0, w1, w2, e0, e1, e2, delta2):
     return t0, t1, t2, a, n0, n1, n2, elen, sn, st
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rft_point(w0, w1, w2, e0, e1, e2, delta2, k, half_mu, gn, gt, dgn, dgt, f, dfw, dfe, jac):
     """The resistive-force law at one point: ``f`` (3,) and, if ``jac``, ``dfw``, ``dfe`` (3, 3).
 

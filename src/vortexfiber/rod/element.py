@@ -62,17 +62,17 @@ __all__ = [
 # 3-vectors as tuples (registers, no heap allocation)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rotate(q, v):
     """``R(q) v`` for a quaternion (w, x, y, z) and a 3-tuple (the formula of quat_rotate)."""
     w = q[0]
@@ -87,13 +87,13 @@ def _rotate(q, v):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rotate_t(q, v):
     """``R(q)^T v``."""
     return _rotate((q[0], -q[1], -q[2], -q[3]), v)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _relative_rotation_vector(qa, qb):
     """``psi = log(conj(q_a) q_b)`` (the formulas of quat_mul, quat_conj and quat_log)."""
     a0, a1, a2, a3 = qa[0], -qa[1], -qa[2], -qa[3]
@@ -117,7 +117,7 @@ def _relative_rotation_vector(qa, qb):
     return (sgn * f * x, sgn * f * y, sgn * f * z)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _jl_inv(psi, z, a, v):
     """``J_l^{-1}(psi) v = v - psi x v / 2 + a (psi (psi . v) - z v)``."""
     pv = _cross(psi, v)
@@ -129,7 +129,7 @@ def _jl_inv(psi, z, a, v):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _jl_inv_t(psi, z, a, v):
     """``J_l^{-T}(psi) v = v + psi x v / 2 + a (psi (psi . v) - z v)``."""
     pv = _cross(psi, v)
@@ -145,7 +145,7 @@ def _jl_inv_t(psi, z, a, v):
 # The local map (psi, c) -> (N, M, n, m) and its directional derivative
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _local_forces(psi, c, z, a, da, h, gam0, kap0, cg, ck):
     """Material stress resultants ``N, M`` and nodal vectors ``n, m`` (tuples)."""
     jc = _jl_inv(psi, z, a, c)
@@ -175,7 +175,7 @@ def _local_forces(psi, c, z, a, da, h, gam0, kap0, cg, ck):
     return nmat, mv, n, m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _local_derivative(psi, c, z, a, da, d2a, h, cg, ck, nmat, mv, dpsi, dc):
     """Directional derivative ``(dn, dm)`` of the local map along ``(dpsi, dc)``."""
     dz = 2.0 * _dot(psi, dpsi)
@@ -258,7 +258,7 @@ def _local_derivative(psi, c, z, a, da, d2a, h, cg, ck, nmat, mv, dpsi, dc):
     return dn, dm
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _jt_derivative(psi, z, a, d_a, dz, dpsi, v, dv):
     """Derivative of ``J_l^{-T}(psi) v`` along ``(dpsi, dv)``."""
     c1 = _cross(dpsi, v)
@@ -310,7 +310,7 @@ def element_strains(xa, xb, qa, qb, h):
     return out_psi, out_c, gamma, kappa, a, da
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _forces_into(xa, xb, qa, qb, h, gam0, kap0, cg, ck, f, base):
     """Add the internal nodal forces of one element to ``f[base : base + 12]``."""
     psi = _relative_rotation_vector(qa, qb)
@@ -414,12 +414,12 @@ def _tangent_into(xa, xb, qa, qb, h, gam0, kap0, cg, ck, f, base, dst, band, dia
                 _store_column(dst, band, diag, base, j, -1.0, dfx, dma, dmb)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _add(u, v):
     return (u[0] + v[0], u[1] + v[1], u[2] + v[2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lin3(v0, v1, v2, s):
     """``v0 s_0 + v1 s_1 + v2 s_2`` (the columns v_k of a 3x3 matrix times s)."""
     return (
@@ -429,7 +429,7 @@ def _lin3(v0, v1, v2, s):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _store_column(dst, band, diag, base, jj, sg, dfx, dma, dmb):
     """Column ``jj`` of the element tangent, ``sg [-dfx, dma, dfx, dmb]``, into ``dst``."""
     if band:
