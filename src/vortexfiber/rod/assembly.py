@@ -22,12 +22,22 @@ ROWS = 3 * BAND + 1
 NDOF = 6
 
 
-@njit(cache=True)
-def assemble_internal(x, q, h, gam0, kap0, cg, ck, r, ab, with_tangent):
+_NO_BAND = np.zeros((2, 2), order="F")
+
+
+def assemble_internal(x, q, h, gam0, kap0, cg, ck, r, ab, with_tangent) -> None:
     """Add internal forces to ``r`` (6n,) and, if ``with_tangent``, the tangent to ``ab``.
 
-    The element tangent is written straight into the band storage (no element matrices).
+    The element tangent is written straight into the band storage (no element matrices);
+    ``ab`` is ignored without the tangent (one compiled specialisation whatever is passed).
     """
+    if not with_tangent:
+        ab = _NO_BAND
+    _assemble_internal(x, q, h, gam0, kap0, cg, ck, r, ab, bool(with_tangent))
+
+
+@njit(cache=True)
+def _assemble_internal(x, q, h, gam0, kap0, cg, ck, r, ab, with_tangent):
     ne = h.shape[0]
     for e in range(ne):
         base = NDOF * e
