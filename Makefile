@@ -61,6 +61,7 @@ validate: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[test,bench]'
 	$(BIN)/python benchmarks/bench_statics.py
+	$(BIN)/python benchmarks/bench_iteration.py
 	$(BIN)/python benchmarks/bench_dynamics.py
 
 clean:
