@@ -72,6 +72,7 @@ validate: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[test,dev,bench]'
 	$(BIN)/python benchmarks/bench_statics.py
+	$(BIN)/python benchmarks/bench_iteration.py
 	$(BIN)/python benchmarks/bench_dynamics.py
 	$(BIN)/python benchmarks/bench_measure.py
 
