@@ -2,12 +2,12 @@
 ``nozzle_run`` fixture): build, mesh, checkMesh, 500 simpleFoam iterations, import, and a
 fibre run on the imported field.
 
-References: the jets' own velocity (vortexfiber.flow.nozzle.jet_speed and the jet angle; the
-case prescribes it, so the chamber swirl must have its sense and cannot exceed it), the
-incompressible continuity (the patch flows must sum to zero), the facts of
-../shared/docs/CFD.md (a case of about 12k cells; flows settle within 0.5 % by 500 iterations;
-swirl about 140 m/s near the wall upstream of the spindle tip) and the analytic model's 150 m/s
-peak swirl at 0.55 MPa and 70 deg (vortexfiber.flow.nozzle.swirl_from_nozzle).
+References: the jets' own velocity (vortexfiber.flow.nozzle.jet_speed and the jet angle; the case
+prescribes it, so the chamber swirl must have its sense and cannot exceed it), the incompressible
+continuity (the patch flows must sum to zero), the facts of docs/cfd.md, "OpenFOAM on Debian" (a
+case of about 12k cells; flows settle within 0.5 % by 500 iterations; swirl about 140 m/s near the
+wall upstream of the spindle tip) and the analytic model's 150 m/s peak swirl at 0.55 MPa and 70 deg
+(vortexfiber.flow.nozzle.swirl_from_nozzle).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def test_case_is_ci_sized_and_passes_checkmesh(nozzle_run) -> None:
     mesh = rep["mesh"]
     assert mesh["ok"] and mesh["failed_checks"] == 0
     assert mesh["cells"] == nozzle_run["info"]["cells"]  # the builder's own count
-    assert 10_000 <= mesh["cells"] <= 20_000  # CFD.md's CI case: 11.8k cells
+    assert 10_000 <= mesh["cells"] <= 20_000  # the early CI case: 11.8k cells
     assert mesh["max_non_orthogonality"] < 70.0  # OpenFOAM's own limit
     assert "checkMesh OK" in nozzle_run["run"]
 
@@ -41,7 +41,7 @@ def test_case_is_ci_sized_and_passes_checkmesh(nozzle_run) -> None:
 def test_flows_settle_and_mass_balance_closes(nozzle_run) -> None:
     rep = nozzle_run["report"]
     assert nozzle_run["rc"] == 0 and rep["converged"], nozzle_run["run"]
-    assert max(rep["settle"].values()) < 0.005  # CFD.md: within 0.5 % by 300-500 iterations
+    assert max(rep["settle"].values()) < 0.005  # docs/cfd.md: within 0.5 % by 300-500 iterations
     assert abs(rep["mass_balance"]) < 0.01  # the patch flows sum to zero within 1 %
     q = nozzle_run["info"]["jet_flow"]
     # the jets carry the flow of jet_count bores at the jet speed, as prescribed
@@ -78,7 +78,7 @@ def test_swirl_has_the_jets_sense_and_magnitude(nozzle_run, field_file) -> None:
 def test_field_file_names_its_mesh_and_masks_the_spindle(nozzle_run, field_file) -> None:
     flow = GridFlow(field_file)
     cells = nozzle_run["report"]["mesh"]["cells"]
-    assert f"{cells} cells" in flow.source  # CFD.md: report the mesh with every field
+    assert f"{cells} cells" in flow.source  # docs/cfd.md: report the mesh with every field
     assert "k-omega SST" in flow.source and "converged" in flow.source
     # inside the spindle wall (r = 0.7 mm between the bore, 0.55 mm, and the cone, 0.9 mm, at
     # z = 2 mm) and inside the bore

@@ -1,7 +1,7 @@
 """The paper's velocity laws (eqs. 5-7) and fits of their forms.
 
 References: the printed coefficients of the seed paper (Han, Gao, Chen, sec. 3.2) in the
-continuous reading of docs/PHYSICS.md sec. 4; Origin's Boltzmann and Lorentz forms, whose
+continuous reading of docs/physics.md sec. 4; Origin's Boltzmann and Lorentz forms, whose
 relation to the printed ones is worked out in vortexfiber.analysis.velocity. Synthetic data are
 made with the paper's own formulas; fits must return the paper's numbers within 1 % without
 noise and within 3 standard errors with noise (fixed seed).
@@ -65,7 +65,7 @@ def test_paper_velocity_matches_printed_numbers() -> None:
 
 
 def test_literal_reading_is_the_transcription_artefact() -> None:
-    # The literal reading of eq. 5 falls to 0.047 m/s at H = 5.25 mm (PHYSICS.md sec. 4).
+    # The literal reading of eq. 5 falls to 0.047 m/s at H = 5.25 mm (docs/physics.md sec. 4).
     v = paper_velocity(np.array([5.25 - 1e-9]), "tangential", reading="literal")[0]
     assert v == pytest.approx(0.047, abs=0.001)
     with pytest.raises(InputError, match="reading"):

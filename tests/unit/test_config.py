@@ -116,7 +116,7 @@ def test_defaults_are_the_paper_values():
     assert s.nozzle.nip_to_spindle == 0.020
     assert s.process.delivery_speed * 60.0 == pytest.approx(360.0, rel=1e-15)
     assert s.process.roller_centre_distances_mm == (43.0, 45.0)
-    assert s.nozzle.chamber_diameter == 3.0e-3  # PHYSICS.md sec. 2: "about 3 mm"
+    assert s.nozzle.chamber_diameter == 3.0e-3  # docs/physics.md sec. 2: "about 3 mm"
 
 
 def test_sections_are_frozen_hashable_and_coerce_numbers():
@@ -570,12 +570,12 @@ def test_describe_preset():
 
 
 # --------------------------------------------------------------------------------------------
-# Fibre properties (PHYSICS.md sec. 3)
+# Fibre properties (docs/physics.md sec. 3)
 # --------------------------------------------------------------------------------------------
 
 
 def test_fibre_properties_of_the_paper_viscose():
-    # PHYSICS.md sec. 3: 38 mm x 1.33 dtex, rho = 1520 kg/m3, E = 9.9 GPa gives d = 10.56 um,
+    # docs/physics.md sec. 3: 38 mm x 1.33 dtex, rho = 1520 kg/m3, E = 9.9 GPa gives d = 10.56 um,
     # linear mass 1.33e-7 kg/m, EI = 6.0e-12 N m2, EA = 0.87 N, L/d = 3600.
     p = FibreProperties.from_config(FiberConfig(modulus_gpa=9.9))
     assert round(p.diameter * 1e6, 2) == 10.56

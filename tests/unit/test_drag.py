@@ -1,4 +1,4 @@
-"""Unit tests of the drag laws and the resistive-force load (docs VALIDATION.md, "Load laws")."""
+"""Unit tests of the drag laws and the resistive-force load (docs/validation.md)."""
 
 from __future__ import annotations
 
@@ -24,11 +24,11 @@ from vortexfiber.loads.drag import (
 ALL_LAWS = {**NORMAL_DRAG_LAWS, **TANGENTIAL_DRAG_LAWS}
 GAMMA_E = 0.5772156649015329
 
-# the paper's fibre and air (PHYSICS.md secs. 3-4)
+# the paper's fibre and air (docs/physics.md secs. 3-4)
 D_PAPER, RHO_AIR, MU_AIR = 10.56e-6, 1.2, 1.81e-5
 
 
-# ---- independent, straightforward formulas (PHYSICS.md sec. 5) ------------------------------
+# ---- independent, straightforward formulas (docs/physics.md sec. 5) ------------------------------
 
 
 def kaplun(re):

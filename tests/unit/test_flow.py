@@ -291,7 +291,7 @@ def test_swirl_envelope_formula() -> None:
 
 def test_swirl_default_magnitudes_match_physics_md() -> None:
     flow = SwirlFlow()
-    # PHYSICS.md sec. 4: swirl 100-250 m/s in the chamber (spindle tip radius 0.55 mm to the
+    # docs/physics.md sec. 4: swirl 100-250 m/s in the chamber (spindle tip radius 0.55 mm to the
     # chamber wall at 1.75 mm), on the jet plane and at the spindle tip z = 0
     r = np.linspace(0.55 * MM, 1.75 * MM, 50)
     for z in (flow.jet_plane_z, 0.0):
@@ -427,7 +427,7 @@ def test_wall_with_wrong_shapes_raises_input_error() -> None:
 
 
 def _paper_by_hand(h: float, literal: bool = False) -> tuple[float, float, float]:
-    """Eqs. (5)-(7) written out independently (PHYSICS.md reading), H in mm, m/s."""
+    """Eqs. (5)-(7) written out independently (docs/physics.md sec. 4), H in mm, m/s."""
     if h < 5.25:
         e = 1.0 + math.exp(2.18 * h - 2.97)
         d = 1.81 * math.pi * (h - 1.81) ** 2 + 7.25 * math.pi

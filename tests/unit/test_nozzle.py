@@ -14,7 +14,7 @@ from vortexfiber.scenario import build_problem
 
 
 def test_isentropic_jet_speed() -> None:
-    # PHYSICS.md sec. 4: about 490 m/s fully expanded at 0.55 MPa gauge, T0 = 293 K
+    # docs/physics.md sec. 4: about 490 m/s fully expanded at 0.55 MPa gauge, T0 = 293 K
     v = jet_speed(0.55e6)
     assert v == pytest.approx(492.8, abs=0.5)
     # by hand: sqrt(2 cp T0 (1 - (pa/p0)^(2/7)))

@@ -31,7 +31,7 @@ def test_problem_geometry_from_the_preset() -> None:
     np.testing.assert_allclose(rod.nodes[:, :2], 0.0)
     assert rod.nodes[-1, 2] == pytest.approx(-s.nozzle.nip_to_spindle)
     assert p.model.fixed[0].all() and not p.model.fixed[1:].any()
-    # the fibre's section from textile units (PHYSICS.md sec. 3)
+    # the fibre's section from textile units (docs/physics.md sec. 3)
     assert p.fibre.diameter == pytest.approx(10.56e-6, rel=1e-3)
     assert p.allowed_penetration == pytest.approx(0.1 * p.fibre.diameter)
     # the laid-back start: no stretch, clear of the wall by about two diameters

@@ -1,4 +1,4 @@
-"""Time integration against closed-form references (docs/validation.md, VALIDATION.md "Dynamics").
+"""Time integration against closed-form references (docs/validation.md).
 
 - cantilever natural frequencies (Euler-Bernoulli, clamped-free beta_n L, Blevins 2001 Table
   8-1) from the eigen-analysis of the linearised model (1e-3) and from time integration of the

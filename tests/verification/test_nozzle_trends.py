@@ -1,5 +1,5 @@
 """Published trends of the wrapping with the nozzle settings (Shang, Hu, Yu & Pei, Indian J.
-Fibre Text. Res.; PHYSICS.md sec. 8): the wrapping angle barely changes with the nozzle
+Fibre Text. Res.; docs/physics.md sec. 8): the wrapping angle barely changes with the nozzle
 pressure but rises with the jet orifice angle. Swirl derived from the nozzle
 (airflow.swirl.from_nozzle); 150 elements (the cone-1 angle is mesh-converged to 0.1 deg there).
 """

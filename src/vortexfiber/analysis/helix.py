@@ -10,7 +10,7 @@ The fit, on the nodes of one section that lie on the surface (as :func:`wrap_met
 
 1. **radius against H**, a straight line (a cone): ``r = r_m + k (H - H_m)`` by least squares,
    ``H_m`` the mean H. The cone half-angle is ``beta = atan(k)``. (The paper's ``H sin(delta)``
-   is the slant reading; PHYSICS.md sec. 2 reads its delta as the full apex angle, so the
+   is the slant reading; docs/physics.md sec. 2 reads its delta as the full apex angle, so the
    paper's spindle has ``k = tan(delta / 2)``; the fit measures k and reports beta.)
 2. **azimuth against H**: on a cone the generatrix element is ``ds = sqrt(1 + k^2) dH`` and the
    angle to the generatrix obeys ``tan(alpha) = r dphi / ds`` (loxodrome). With

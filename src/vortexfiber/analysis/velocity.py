@@ -2,7 +2,7 @@ r"""Fibre velocity against H: the paper's fitted laws (eqs. 5-7) and fits of the
 
 The seed paper (Han, Gao, Chen, sec. 3.2) fitted the velocity of points on the fibre axis
 against H, the axial distance downstream of the spindle tip, with Origin 8.5, one law per cone
-section (docs/PHYSICS.md sec. 4, "The paper's fitted velocity profiles"). H is in **mm** and the
+section (docs/physics.md sec. 4, "The paper's fitted velocity profiles"). H is in **mm** and the
 velocities in **m/s** in every formula and fitted coefficient here, as in the paper, so that
 fitted values stand next to the printed ones; positions and section breaks passed in from a
 result are in m (SI, docs/CONVENTIONS.md) and converted at the edge.
@@ -36,7 +36,7 @@ The three forms
 
 The paper's coefficients are in :data:`PAPER_FITS`, keyed by (component, section). Its text
 was garbled in extraction: :func:`paper_velocity` evaluates the ``"continuous"`` reading of
-PHYSICS.md by default and the ``"literal"`` one on request (the extra outer division of eqs. 5
+docs/physics.md by default and the ``"literal"`` one on request (the extra outer division of eqs. 5
 and 7 below 5.25 mm; it gives 0.05 m/s tangential at 5.25 mm against 211 m/s on the other
 branch, a transcription artefact). Both come from :func:`vortexfiber.flow.paper_fibre_velocity`.
 

@@ -3,7 +3,7 @@
 The seed paper (sec. 3.3, eqs. 8-10) takes the trajectory of the free-end fibre on each cone
 section of the spindle as an isogonal (constant-angle) conical helix and reports the angle
 between the fibre axis and the cone's baseline (generatrix) as about 53.5 deg for
-0 < H <= 5.25 mm and 59.3 deg for 5.25 < H < 11.15 mm (docs/PHYSICS.md sec. 8). H = z here
+0 < H <= 5.25 mm and 59.3 deg for 5.25 < H < 11.15 mm (docs/physics.md sec. 8). H = z here
 (docs/CONVENTIONS.md). :func:`wrap_metrics` measures those angles, the turns and the lead on a
 computed fibre centreline.
 

@@ -1,7 +1,7 @@
 """Write the parametric OpenFOAM case of the nozzle from a scenario (``vortexfiber cfd build``).
 
 The geometry and the O-grid are described in :mod:`vortexfiber.cfd.geometry`. The physics
-(docs/cfd.md; the settings that worked on these machines are in ../shared/docs/CFD.md):
+(docs/cfd.md, with the settings that worked on Debian's OpenFOAM in "OpenFOAM on Debian"):
 
 - incompressible steady RANS, simpleFoam with k-omega SST and wall functions, SIMPLEC,
   linearUpwind for U and upwind for k and omega; air of ``airflow.density`` and

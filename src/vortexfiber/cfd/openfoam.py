@@ -1,6 +1,6 @@
 """The OpenFOAM installation: environment, binaries and running one tool with a log.
 
-Facts measured on these machines (docs/cfd.md, ../shared/docs/CFD.md): Debian's package
+Facts measured on these machines (docs/cfd.md, "OpenFOAM on Debian"): Debian's package
 ``openfoam`` (v1912, ESI line) puts its binaries in /usr/bin, and every one of them fails
 ("Could not find mandatory etc entry 'controlDict'") until ``WM_PROJECT_DIR`` names the
 installation, /usr/share/openfoam. That one variable is enough; the package's ``etc/bashrc``

@@ -5,10 +5,10 @@ Steps (each with its log ``CASE/log.<tool>``): blockMesh, topoSet and createPatc
 decomposePar + ``mpirun -np N simpleFoam -parallel`` + reconstructPar), then the import of the
 last time into ``CASE/field.nc`` (and ``field.png``) for ``airflow.model = "grid"``.
 
-Convergence is judged by the patch flow rates, not the residuals (which plateau on strong
-swirl; ../shared/docs/CFD.md): the run has converged when every patch's sum(phi) changed by
-less than ``flow_tolerance`` times the jets' inflow over the last fifth of the iterations (at
-least 50). The mass balance is the sum of all patch flows over the jets' inflow.
+Convergence is judged by the patch flow rates, not the residuals (which plateau on strong swirl;
+docs/cfd.md, "OpenFOAM on Debian"): the run has converged when every patch's sum(phi) changed by
+less than ``flow_tolerance`` times the jets' inflow over the last fifth of the iterations (at least
+50). The mass balance is the sum of all patch flows over the jets' inflow.
 """
 
 from __future__ import annotations

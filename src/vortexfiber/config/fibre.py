@@ -1,6 +1,6 @@
 """Cross-section and stiffness properties of a fibre, resolved from a ``[fiber]`` section.
 
-A round, solid, homogeneous cross-section is assumed (PHYSICS.md sec. 3). Textile units are
+A round, solid, homogeneous cross-section is assumed (docs/physics.md sec. 3). Textile units are
 converted here, at the edge, and everything this module returns is SI.
 """
 
@@ -39,7 +39,7 @@ class FibreProperties:
     density : float
         rho, kg/m^3.
     diameter : float
-        d = sqrt(4 T / (pi rho)), m (PHYSICS.md sec. 3).
+        d = sqrt(4 T / (pi rho)), m (docs/physics.md sec. 3).
     area : float
         A = pi d^2 / 4 = T / rho, m^2.
     second_moment : float

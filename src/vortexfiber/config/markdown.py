@@ -63,7 +63,7 @@ what you need, in the file or with overrides such as `fiber.length=0.032`.
 - **Spindle geometry.** The paper's cone "inclination angles" (20 and 60 deg) are read as full
   apex angles by default (`spindle.reading = "full-angle"`), because the literal reading of its
   eqs. (8)-(9) gives a spindle wider than real nozzles; `"literal"` keeps the equations as
-  printed (PHYSICS.md sec. 2).
+  printed (docs/physics.md sec. 2).
 """
 
 

@@ -94,16 +94,16 @@ class MaterialDefaults:
     source: str
 
 
-# PHYSICS.md sec. 3. Viscose: dry density 1.52 g/cm3 and 6.5 N/tex staple, i.e. E = 9.88 GPa,
+# docs/physics.md sec. 3. Viscose: dry density 1.52 g/cm3 and 6.5 N/tex staple, i.e. E = 9.88 GPa,
 # inside the 9.3-11.6 GPa of Bunsell Table 10.1. Cotton: 1.52 g/cm3 at 65 % RH and the middle of
 # 3.9-7.3 N/tex.
 MATERIALS: dict[str, MaterialDefaults] = {
     "viscose": MaterialDefaults(
-        1520.0, 6.5, "Morton & Hearle Tables 5.1, 13.1; Bunsell Table 10.1 (PHYSICS.md sec. 3)"
+        1520.0, 6.5, "Morton & Hearle Tables 5.1, 13.1; Bunsell Table 10.1 (docs/physics.md sec. 3)"
     ),
-    "polyester": MaterialDefaults(1390.0, 8.8, "Morton & Hearle (PHYSICS.md sec. 3)"),
+    "polyester": MaterialDefaults(1390.0, 8.8, "Morton & Hearle (docs/physics.md sec. 3)"),
     "cotton": MaterialDefaults(
-        1520.0, 5.6, "Morton & Hearle; middle of 3.9-7.3 N/tex (PHYSICS.md sec. 3)"
+        1520.0, 5.6, "Morton & Hearle; middle of 3.9-7.3 N/tex (docs/physics.md sec. 3)"
     ),
 }
 
@@ -500,7 +500,7 @@ class FiberConfig(_Section):
         0.075,
         "",
         "Shear modulus over Young's modulus, G/E. Fibres are strongly anisotropic; "
-        "0.05-0.1 is a starting guess (PHYSICS.md sec. 3).",
+        "0.05-0.1 is a starting guess (docs/physics.md sec. 3).",
         gt=0.0,
         le=1.0,
     )
@@ -556,7 +556,7 @@ class SpindleConfig(_Section):
             "of 10 and 30 deg from the axis, so the spindle is about 2.95 mm across at "
             "H = 5.25 mm and 9.8 mm at H = 11.15 mm, which fits the 8-10 mm vortex tubes of real "
             'MVS nozzles. "literal": eqs. (8)-(9) as printed, r = r0 + H sin(delta) with '
-            "delta = 20 and 60 deg, a spindle wider than real nozzles allow. See PHYSICS.md "
+            "delta = 20 and 60 deg, a spindle wider than real nozzles allow. See docs/physics.md "
             "sec. 2. Ignored when spindle.profile is given.",
         ),
     )
@@ -666,7 +666,7 @@ class NozzleConfig(_Section):
         3.0e-3,
         "m",
         "Bore of the twisting chamber around the spindle tip (about 3 mm; literature, "
-        "PHYSICS.md sec. 2). Must exceed spindle.bore_diameter.",
+        "docs/physics.md sec. 2). Must exceed spindle.bore_diameter.",
         gt=0.0,
         le=0.05,
     )
@@ -733,7 +733,7 @@ class SwirlConfig(_Section):
         default="vatistas",
         metadata=_choice(
             get_args(SwirlProfile),
-            "Radial profile of the tangential velocity (PHYSICS.md sec. 4). "
+            "Radial profile of the tangential velocity (docs/physics.md sec. 4). "
             '"rankine": solid-body core inside core_radius, free vortex outside; '
             '"lamb-oseen": Gamma/(2 pi r) (1 - exp(-r^2/r_c^2)); '
             '"burgers": Lamb-Oseen plus the axisymmetric strain of the Burgers vortex; '
@@ -744,7 +744,7 @@ class SwirlConfig(_Section):
         150.0,
         "m/s",
         "Largest tangential (swirl) velocity, reached near r = core_radius; sets the "
-        "circulation. 100-250 m/s is physical in the chamber (PHYSICS.md sec. 4).",
+        "circulation. 100-250 m/s is physical in the chamber (docs/physics.md sec. 4).",
         gt=0.0,
         le=1000.0,
     )
@@ -841,7 +841,7 @@ class PaperFlowConfig(_Section):
             '"continuous" (default): the reading that is continuous at H = 5.25 mm and rises with '
             'H, as the paper\'s text says; "literal": the extracted text as printed (eq. 5 then '
             "gives 0.05 m/s at H = 5.25 mm against 211 m/s on the other branch). "
-            "See PHYSICS.md sec. 4.",
+            "See docs/physics.md sec. 4.",
         ),
     )
     axis_core_radius: float = _number(
@@ -921,7 +921,7 @@ class AirflowConfig(_Section):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DragConfig(_Section):
-    """Aerodynamic drag laws of a fibre segment (PHYSICS.md sec. 5)."""
+    """Aerodynamic drag laws of a fibre segment (docs/physics.md sec. 5)."""
 
     _PATH: ClassVar[str] = "drag"
 
@@ -1011,7 +1011,7 @@ class MeshConfig(_Section):
         "Length of the first element, at the head (the held end, in the yarn inside the "
         "spindle), over the average element length; lengths vary geometrically along the "
         "fibre. 1 = uniform; < 1 refines towards the head and the spindle tip, where the "
-        "fibre bends most (PHYSICS.md sec. 7).",
+        "fibre bends most (docs/physics.md sec. 7).",
         ge=0.01,
         le=10.0,
     )
@@ -1063,8 +1063,8 @@ class SolverConfig(_Section):
             get_args(Continuation),
             'Path-following of a static solve. "load": plain load stepping; "pseudo-transient": '
             "viscously regularised continuation whose end state is checked to be a true static "
-            "equilibrium (passes the limit points of the flip over the spindle tip, PHYSICS.md "
-            "sec. 7).",
+            "equilibrium (passes the limit points of the flip over the spindle tip, "
+            "docs/physics.md sec. 7).",
         ),
     )
     frame: StaticFrame = field(

@@ -2,7 +2,7 @@
 
 A flow field gives the air velocity ``u(x, t)`` (m/s) and its gradient
 ``G[k, i, j] = d u_i / d x_j`` (1/s) at many points at once. The gradient is what the Newton
-tangent of the aerodynamic drag on a fibre needs (PHYSICS.md sec. 5: the drag depends on the
+tangent of the aerodynamic drag on a fibre needs (docs/physics.md sec. 5: the drag depends on the
 fibre's own position through ``u_air(x)``).
 
 Every model in :mod:`vortexfiber.flow` derives from :class:`BaseFlowField`, which validates the
@@ -25,9 +25,9 @@ from vortexfiber.errors import ConfigError, InputError
 
 FloatArray = NDArray[np.float64]
 
-#: Default air density at the twisting chamber, kg/m^3 (PHYSICS.md sec. 4).
+#: Default air density at the twisting chamber, kg/m^3 (docs/physics.md sec. 4).
 AIR_DENSITY = 1.2
-#: Default dynamic viscosity of air, Pa s (PHYSICS.md sec. 4).
+#: Default dynamic viscosity of air, Pa s (docs/physics.md sec. 4).
 AIR_VISCOSITY = 1.81e-5
 
 

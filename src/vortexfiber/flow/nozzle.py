@@ -1,7 +1,7 @@
 """Swirl magnitudes from the nozzle: supply pressure and jet angle -> air velocities.
 
 The jets are fed at the gauge pressure ``p`` and expand into the twisting chamber (close to
-ambient pressure). The fully expanded isentropic jet speed (PHYSICS.md sec. 4: about 490 m/s
+ambient pressure). The fully expanded isentropic jet speed (docs/physics.md sec. 4: about 490 m/s
 at 0.55 MPa, T0 = 293 K) is
 
     v_j = sqrt(2 c_p T0 (1 - (p_a / (p + p_a))^((gamma - 1) / gamma))).
@@ -9,10 +9,10 @@ at 0.55 MPa, T0 = 293 K) is
 A jet inclined at ``theta`` to the spindle axis carries the tangential part ``v_j sin(theta)``
 and the axial part ``v_j cos(theta)``. Mixing with the entrained air loses momentum, so the
 chamber swirl and axial speed are these parts times efficiencies ``eta_t`` and ``eta_a``. The
-default efficiencies (0.324 and 0.356) are a calibration, not a measurement: they make the
-paper's 0.55 MPa and 70 deg give the default swirl model's 150 m/s peak swirl and 60 m/s axial
-flow (magnitudes of PHYSICS.md sec. 4). The trend they encode (swirl grows weakly with pressure,
-as v_j saturates, and strongly with the jet angle) is the one reported by Shang, Hu, Yu & Pei.
+default efficiencies (0.324 and 0.356) are a calibration, not a measurement: they make the paper's
+0.55 MPa and 70 deg give the default swirl model's 150 m/s peak swirl and 60 m/s axial flow
+(magnitudes of docs/physics.md sec. 4). The trend they encode (swirl grows weakly with pressure, as
+v_j saturates, and strongly with the jet angle) is the one reported by Shang, Hu, Yu & Pei.
 """
 
 from __future__ import annotations

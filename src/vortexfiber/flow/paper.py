@@ -1,8 +1,8 @@
 r"""The seed paper's fitted velocity profiles (Han, Gao, Chen, sec. 3.2, eqs. 5-7) as a flow field.
 
-The paper fits the velocity of the free-end fibre against the axial distance H (mm) downstream
-of the spindle tip. PHYSICS.md ("The paper's fitted velocity profiles") gives the reading that
-the extracted text garbled; with H in mm and velocities in m/s:
+The paper fits the velocity of the free-end fibre against the axial distance H (mm) downstream of
+the spindle tip. docs/physics.md sec. 4 ("The paper's fitted fibre velocities") gives the reading
+that the extracted text garbled; with H in mm and velocities in m/s:
 
 - tangential (eq. 5): ``223.93 - 180.24 / (1 + exp(2.18 H - 2.97))`` for H < 5.25,
   ``-1.65 + 1023.89 exp(-H / 3.34)`` for H >= 5.25;
@@ -20,7 +20,7 @@ kept only to show it.
 
 Even the continuous reading is not continuous at H = 5.25 mm: the branches meet at
 223.89 / 210.97 m/s (tangential), 0 / 47.29 m/s (radial) and 189.35 / 119.87 m/s (axial); the
-paper reports that the velocity drops at the cone break (PHYSICS.md sec. 8). It only avoids the
+paper reports that the velocity drops at the cone break (docs/physics.md sec. 8). It only avoids the
 literal reading's drop to almost zero.
 
 :func:`paper_fibre_velocity` evaluates the formulas as printed (sharp switch at 5.25 mm, any H).
@@ -144,8 +144,8 @@ def paper_fibre_velocity(
         Axial distance downstream of the spindle tip, mm (scalar or array). The fits cover
         0-11.15 mm; outside, the formulas are evaluated as printed (extrapolation).
     reading
-        ``"continuous"`` (PHYSICS.md) or ``"literal"`` (the extracted text of eqs. 5 and 7,
-        with the extra outer division; see the module docstring).
+        ``"continuous"`` (docs/physics.md sec. 4) or ``"literal"`` (the extracted text of eqs. 5
+        and 7, with the extra outer division; see the module docstring).
 
     Returns
     -------

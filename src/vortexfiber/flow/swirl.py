@@ -1,6 +1,6 @@
 r"""An analytic swirl-chamber vortex about the spindle axis (z), with an optional spindle wall.
 
-This is the CFD-free flow model of PHYSICS.md sec. 4: a kinematic field built from the classic
+This is the CFD-free flow model of docs/physics.md sec. 4: a kinematic field built from the classic
 vortex profiles, not a Navier-Stokes solution (except the pure Burgers vortex, see below). With
 ``r`` the distance from the z axis, ``zeta = z - jet_plane_z`` and the sense
 ``sigma = swirl_direction`` (+1 = counter-clockwise about +z), the cylindrical components are
@@ -14,7 +14,7 @@ with ``V = peak_tangential_velocity``, ``r_m = core_radius`` (where u_theta peak
 ``U_r = radial_velocity`` (positive inwards), ``U_a = axial_velocity`` (positive downstream),
 ``kappa = axial_deficit``.
 
-Tangential profile ``f(r)``, normalised so that ``max f = f(r_m) = 1`` (PHYSICS.md sec. 4, with
+Tangential profile ``f(r)``, normalised so that ``max f = f(r_m) = 1`` (docs/physics.md sec. 4, with
 each profile's own core radius ``r_c`` derived from ``r_m``):
 
 - ``"rankine"``: ``f = r / r_m`` for r <= r_m, ``r_m / r`` beyond (r_c = r_m,
@@ -31,9 +31,9 @@ each profile's own core radius ``r_c`` derived from ``r_m``):
 Radial profile ``h(r)``: the Lamb-Oseen shape normalised to a peak of 1 at r_m, i.e. a line
 sink ``-Q / (2 pi r)`` far out with a viscous core, so the inflow vanishes linearly on the axis.
 
-Axial profile: uniform ``U_a`` far from the axis with a Gaussian deficit of relative depth
-``kappa`` and width r_m at the axis (kappa = 0 uniform, 1 stagnant axis, > 1 reverse flow on the
-axis as CFD of MVS nozzles shows, CFD.md). The axial through-flow does not decay with z.
+Axial profile: uniform ``U_a`` far from the axis with a Gaussian deficit of relative depth ``kappa``
+and width r_m at the axis (kappa = 0 uniform, 1 stagnant axis, > 1 reverse flow on the axis as CFD
+of MVS nozzles shows, docs/physics.md sec. 4). The axial through-flow does not decay with z.
 
 Axial envelope of the swirl (and of the sink), ``L_d = swirl_decay_length``,
 ``L_u = swirl_onset_length``, ``lambda = L_u / L_d``:
@@ -53,10 +53,10 @@ eddy viscosity ``nu = a r_c^2 / 4`` and a uniform axial drift.
 Optional ``wall`` (the spindle): the wall-normal part of the velocity is blended out over
 ``wall_layer`` so air slides along the cone (see :mod:`vortexfiber.flow.wall`).
 
-Defaults (PHYSICS.md sec. 4): V = 150 m/s at r_m = 1 mm, so u_theta is 110-150 m/s between the
-spindle tip radius 0.55 mm and the chamber wall 1.75 mm at the jet plane (physical: 100-250 m/s;
-CFD.md: about 140 m/s near the wall), 60 m/s axial, 5 m/s inflow, swirl halved about 16 mm
-downstream of the jet plane.
+Defaults (docs/physics.md sec. 4): V = 150 m/s at r_m = 1 mm, so u_theta is 110-150 m/s between the
+spindle tip radius 0.55 mm and the chamber wall 1.75 mm at the jet plane (physical: 100-250 m/s; an
+early CFD case of this project: about 140 m/s near the wall), 60 m/s axial, 5 m/s inflow, swirl
+halved about 16 mm downstream of the jet plane.
 """
 
 from __future__ import annotations
@@ -383,7 +383,7 @@ class SwirlFlow(BaseFlowField):
 
     @property
     def circulation(self) -> float:
-        """Circulation ``Gamma`` of the profile formula (PHYSICS.md sec. 4), m^2/s."""
+        """Circulation ``Gamma`` of the profile formula (docs/physics.md sec. 4), m^2/s."""
         v, r_m = self.peak_tangential_velocity, self.core_radius
         if self.profile in ("lamb-oseen", "burgers"):
             return 2.0 * math.pi * r_m * v / -math.expm1(-LAMB_OSEEN_S_PEAK)

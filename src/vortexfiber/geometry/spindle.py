@@ -10,7 +10,7 @@ Readings of the cone angles (``SPINDLE_READINGS``)
 ``"full-angle"`` (default)
     20 and 60 deg are full apex angles: half-angles 10 and 30 deg, ``r = r0 + H tan(10 deg)``,
     then ``r1 + (H - 5.25 mm) tan(30 deg)``: 2.95 mm across at H = 5.25 mm and 9.76 mm across
-    at H = 11.15 mm, which fits the 8-10 mm vortex tubes of real nozzles (docs/PHYSICS.md sec. 2).
+    at H = 11.15 mm, which fits the 8-10 mm vortex tubes of real nozzles (docs/physics.md sec. 2).
 ``"literal"``
     Eqs. 8-9 exactly as printed: ``dr/dH = sin(delta)``, so the cone half-angles are
     ``atan(sin 20 deg) = 18.88 deg`` and ``atan(sin 60 deg) = 40.89 deg``; 4.69 mm across at

@@ -2,7 +2,7 @@
 
 The load per unit length on a fibre segment with (not necessarily unit) tangent vector ``e``
 in air of density ``rho`` and viscosity ``mu`` follows the independence (cross-flow) principle,
-in the resistive-force form of Taylor (1952) (docs PHYSICS.md sec. 5)::
+in the resistive-force form of Taylor (1952) (docs/physics.md sec. 5)::
 
     w   = u_air - v_fibre                 relative velocity (m/s)
     t   = e / |e|,  w_t = (w . t) t,  w_n = w - w_t
@@ -28,16 +28,16 @@ kase-matsuo              t     20 .. 200    analytic   Kase & Matsuo (1965), C_f
 keller-rubinow           t     0 .. d/L     analytic   slender-body (Stokes) coefficient
 ======================== ===== ============ ========== ==========================================
 
-Why these defaults: "munson-kaplun" is the law of PHYSICS.md sec. 5 and of the public fibre
+Why these defaults: "munson-kaplun" is the law of docs/physics.md sec. 5 and of the public fibre
 code it comes from; it has the right Stokes-Oseen limit (f linear in w, up to Kaplun's log, as
 w -> 0) and, with the Hermite bridge, is C1, which a Newton solver needs. The straight log-log
 bridge of the literal reading is kept as "munson-kaplun-loglinear": it is only C0 and lies up
-to 35 % above White's correlation near Re = 1-3, where the Hermite bridge stays within 4 %.
-Caution (derived, see the tests): at the paper's conditions (d = 10.56 um, air, |w| = 50-220
-m/s, so Re = 35-150) the Munson fit is 21-22 % above White's correlation (C_n = 1.88 against
-1.54 at Re = 70); the choice of law matters there, so it is a setting. For the tangential term
-PHYSICS.md names 4/sqrt(Re) ("sqrt"); at Re -> 0 it gives f_t ~ |w_t|^(1/2) w_t, which stays
-finite with a finite Jacobian.
+to 35 % above White's correlation near Re = 1-3, where the Hermite bridge stays within 4 %. Caution
+(derived, see the tests): at the paper's conditions (d = 10.56 um, air, |w| = 50-220 m/s, so Re =
+35-150) the Munson fit is 21-22 % above White's correlation (C_n = 1.88 against 1.54 at Re = 70);
+the choice of law matters there, so it is a setting. For the tangential term docs/physics.md sec. 5
+names 4/sqrt(Re) ("sqrt"); at Re -> 0 it gives f_t ~ |w_t|^(1/2) w_t, which stays finite with a
+finite Jacobian.
 
 Regularisation at Re -> 0 (documented, not hidden): the magnitudes ``|w_n|`` and ``|w_t|`` are
 replaced by ``sqrt(|.|^2 + delta^2)`` with ``delta = DragModel.velocity_floor`` (default 1e-9 m/s,
@@ -228,7 +228,7 @@ class PowerLaw(DragLaw):
 class SqrtTangentialLaw(PowerLaw):
     """Tangential skin friction ``C_t = 4 / sqrt(Re)`` (default tangential law).
 
-    Validity: Re >= 10, as stated in PHYSICS.md sec. 5 (upper bound 1e5 a judgement); used as
+    Validity: Re >= 10, as stated in docs/physics.md sec. 5 (upper bound 1e5 a judgement); used as
     the longitudinal coefficient (labelled "Thom") in the public spectralDNS fibre-suspension
     code, whose primary source was not checked. Below Re = 10 it is an extrapolation:
     f_t ~ |w_t|^1.5, finite, with a Jacobian that tends to 0 as w_t -> 0.
@@ -239,7 +239,7 @@ class SqrtTangentialLaw(PowerLaw):
     p: float = 0.5
     re_min: float = 10.0
     re_max: float = 1.0e5
-    source: str = "PHYSICS.md sec. 5; spectralDNS fibre code ('Thom' longitudinal coefficient)"
+    source: str = "docs/physics.md sec. 5; spectralDNS fibre code ('Thom' longitudinal coefficient)"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -262,7 +262,7 @@ class KaseMatsuoLaw(PowerLaw):
 class MunsonLaw(DragLaw):
     """Cylinder cross-flow fit ``C_n = 5.93 / sqrt(Re) + 1.17``.
 
-    Validity: Re >= 10 (PHYSICS.md sec. 5); the upper bound 1e5 is a judgement (subcritical
+    Validity: Re >= 10 (docs/physics.md sec. 5); the upper bound 1e5 is a judgement (subcritical
     cylinder, no drag crisis). Labelled "Munson" in the public spectralDNS fibre code (the
     name suggests a fit to the cylinder drag curve of Munson, Young & Okiishi, Fundamentals of
     Fluid Mechanics; not checked). It is 14 % above White's correlation at Re = 10, 21-22 % at
@@ -272,7 +272,7 @@ class MunsonLaw(DragLaw):
     name: str = "munson"
     re_min: float = 10.0
     re_max: float = 1.0e5
-    source: str = "spectralDNS fibre code ('Munson'); PHYSICS.md sec. 5"
+    source: str = "spectralDNS fibre code ('Munson'); docs/physics.md sec. 5"
 
     def _coefficient(self, re: FloatArray) -> FloatArray:
         return 5.93 / np.sqrt(re) + 1.17
@@ -460,7 +460,7 @@ class MunsonKaplunLaw(BlendedLaw):
     ``C_n = (8 pi / Re) eps (1 - 0.87 eps^2)``, ``eps = 1 / (1/2 - gamma_E - ln(Re/8))`` for
     Re < 0.1; ``C_n = 5.93 / sqrt(Re) + 1.17`` for Re >= 10; between them a log-log bridge,
     cubic Hermite (C1, monotone: end slopes -0.792 and -0.308 against a chord of -0.631) by
-    default, or straight (C0, as in PHYSICS.md and the spectralDNS code) with ``smooth=False``.
+    default, or straight (C0, as in the spectralDNS code) with ``smooth=False``.
     Validity 0 < Re <= 1e5 (the bridge 0.1 < Re < 10 is an interpolation, about +-10 % like
     the correlations). Re C -> 0 logarithmically as Re -> 0 (Stokes' paradox).
     """
@@ -476,7 +476,7 @@ class MunsonKaplunLaw(BlendedLaw):
     branch_points: tuple[float, ...] = (0.1, 10.0)
     source: str = (
         "Kaplun, J. Math. Mech. 6 (1957) 595 (Re < 0.1); 'Munson' fit 5.93/sqrt(Re) + 1.17 "
-        "(Re >= 10) as in the spectralDNS fibre code and PHYSICS.md sec. 5"
+        "(Re >= 10) as in the spectralDNS fibre code and docs/physics.md sec. 5"
     )
 
 
@@ -879,7 +879,7 @@ def drag_per_length(
     mu: ArrayLike,
     model: DragModel = DEFAULT_DRAG_MODEL,
 ) -> FloatArray:
-    """Aerodynamic load per unit length on fibre segments (PHYSICS.md sec. 5).
+    """Aerodynamic load per unit length on fibre segments (docs/physics.md sec. 5).
 
     ``f = 1/2 rho d (C_n(Re_n) |w_n| w_n + pi C_t(Re_t) |w_t| w_t)``, with the magnitudes
     regularised by ``model.velocity_floor`` (see the module docstring).

@@ -42,7 +42,7 @@ def plot_velocity(
     times : array_like, shape (s,), optional
         The times (s), for the colour of the points (later: darker).
     paper : bool
-        Draw the paper's eqs. 5-7 (continuous reading, PHYSICS.md sec. 4) for comparison.
+        Draw the paper's eqs. 5-7 (continuous reading, docs/physics.md sec. 4) for comparison.
     path : path-like, optional
         Save the figure there (PNG).
     """

@@ -216,7 +216,7 @@ def _velocity_section(an: ReportAnalysis, uri: str) -> str:
             uri,
             "fibre velocity components against H with the fits and the paper's eqs. 5-7",
             "Fibre velocity against H (cf. the paper's Fig. 5). Dashed: the paper's fitted laws "
-            "(eqs. 5-7, continuous reading of docs/PHYSICS.md sec. 4); points: simulated fibre "
+            "(eqs. 5-7, continuous reading of docs/physics.md sec. 4); points: simulated fibre "
             "nodes; solid: the paper's forms fitted to them per cone section; dotted: the cone "
             "break.",
         )

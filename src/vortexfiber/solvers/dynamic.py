@@ -14,7 +14,7 @@ dead loads). Rotations are updated on the group, ``q_{n+1} = exp(theta) q_n`` wi
 rotation vector ``theta``, as in the static solver; nothing adds small angles.
 
 Two integrators, both implicit (the stretching wave of a 10 um fibre would limit an explicit
-step to about 5e-9 s, PHYSICS.md sec. 7) and both solved by Newton with the banded LU:
+step to about 5e-9 s, docs/physics.md sec. 7) and both solved by Newton with the banded LU:
 
 ``GeneralizedAlpha`` (declared order 2)
     The Lie-group generalised-alpha method of Arnold & Bruls (Multibody Syst. Dyn. 18, 2007;

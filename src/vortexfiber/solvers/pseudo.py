@@ -2,7 +2,7 @@
 
 The static path of a free-end fibre from straight to wrapped is not monotone: the tail buckles
 under the air load, flips over the spindle tip and slides onto the cone, with contact switching
-on along the way (PHYSICS.md sec. 7). Plain load stepping meets limit points there. This solver
+on along the way (docs/physics.md sec. 7). Plain load stepping meets limit points there. This solver
 applies the full load and marches in pseudo-time: each step solves
 
     r(q_k) + c l_i (x_k - x_{k-1}) = 0

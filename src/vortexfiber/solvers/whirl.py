@@ -6,7 +6,7 @@ torque on the wrapped tail would have to pass through the few micrometres of fib
 head, and the fibre would wind up without end. What the paper calls the fibre's "static
 balance" (sec. 3.1) is therefore solved here as the steady state of a fibre that whirls with
 the vortex at an angular velocity ``Omega`` (the free ends of vortex-spun fibres rotate at
-about 3e5 rpm, PHYSICS.md sec. 4). In the frame rotating with the fibre the state is static:
+about 3e5 rpm, docs/physics.md sec. 4). In the frame rotating with the fibre the state is static:
 the air moves relative to it with ``w = u - Omega e_z x x``, each lumped mass feels the
 centrifugal force, and ``Omega`` is the extra unknown fixed by the torque balance about the
 axis, ``T(q, Omega) = sum_i (e_z x x_i) . F_air,i = 0`` (contact and centrifugal forces have
