@@ -228,6 +228,9 @@ def _solver_effort(res: ScenarioRun) -> dict[str, Any]:
             "time_steps": len(accepted),
             "rejected_steps": len(sol.history) - len(accepted),
             "newton_iterations": int(sum(h.iterations for h in sol.history)),
+            **_iteration_effort(
+                [(h.iterations, h.accepted) for h in sol.history], res.solution.wall_time
+            ),
             "stored_steps": int(sol.positions.shape[0]),
             "simulated_time_s": t_sim,
             "wall_time_per_simulated_ms_s": res.wall_time / (1e3 * t_sim) if t_sim > 0 else None,
@@ -240,7 +243,21 @@ def _solver_effort(res: ScenarioRun) -> dict[str, Any]:
         "increments": len(hist),
         "converged_increments": sum(1 for h in hist if h.converged),
         "newton_iterations": int(sum(h.iterations for h in hist)),
+        **_iteration_effort([(h.iterations, h.converged) for h in hist], sol.wall_time),
         "stored_steps": int(res.solution.positions.shape[0]),
+    }
+
+
+def _iteration_effort(steps: list[tuple[int, bool]], wall_time: float) -> dict[str, Any]:
+    """Failed steps (or rejected time steps), the Newton iterations they took and their share
+    of all iterations, and the solve's wall time per Newton iteration."""
+    total = sum(it for it, _ in steps)
+    wasted = sum(it for it, ok in steps if not ok)
+    return {
+        "failed_steps": sum(1 for _, ok in steps if not ok),
+        "wasted_newton_iterations": wasted,
+        "wasted_iteration_fraction": wasted / total if total else 0.0,
+        "time_per_iteration_s": wall_time / total if total else None,
     }
 
 
@@ -395,19 +412,30 @@ def format_summary(scenario: Scenario, res: ScenarioRun, folder: Path | None = N
         lines.append(
             f"  solver: {eff['integrator']}, {eff['time_steps']} time steps "
             f"({eff['rejected_steps']} repeated smaller), {eff['newton_iterations']} Newton "
-            f"iterations; wall time {res.wall_time:.1f} s"
+            f"iterations{_per_iteration(eff)}; wall time {res.wall_time:.1f} s"
             + (f" ({per_ms:.3g} s per simulated ms)" if per_ms is not None else "")
         )
     else:
         kind = "pseudo-time steps" if _is_pseudo(scenario) else "load increments"
+        wasted = 100 * eff["wasted_iteration_fraction"]
         lines.append(
             f"  solver: {eff['increments']} {kind} ({eff['converged_increments']} converged), "
-            f"{eff['newton_iterations']} Newton iterations; wall time {res.wall_time:.1f} s"
+            f"{eff['newton_iterations']} Newton iterations ({wasted:.0f} % in failed steps"
+            f"{_per_iteration(eff, ', ')}); wall time {res.wall_time:.1f} s"
         )
     if folder is not None:
         report = (folder / REPORT_NAME).is_file()
         lines.append(f"  files in {folder}: {', '.join(_file_groups(scenario, eff, report))}")
     return lines
+
+
+def _per_iteration(eff: dict[str, Any], sep: str = " (") -> str:
+    """``", 9.1 ms per iteration"`` (or `` (9.1 ms per iteration)``) when known."""
+    t = eff.get("time_per_iteration_s")
+    if t is None:
+        return ""
+    text = f"{t * 1e3:.3g} ms per iteration"
+    return f", {text}" if sep == ", " else f" ({text})"
 
 
 def _file_groups(scenario: Scenario, effort: dict[str, Any], report: bool) -> list[str]:

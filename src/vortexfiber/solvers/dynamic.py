@@ -59,7 +59,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -491,7 +491,19 @@ class DynamicSettings:
     t_end : end time.
     dt : first step; with ``adaptive`` the step then follows the error indicator.
     integrator : "generalized-alpha", "midpoint" or "energy-momentum"; rho_inf for the first.
-    adaptive : adapt the step to ``error_tolerance`` (m, local position error per step).
+    adaptive : adapt the step to the error tolerance: the local position error ``e_i`` of
+        every node is held below ``error_tolerance + relative_tolerance * |dx_i|``, with
+        ``dx_i`` the node's displacement over the step (the scaled error of Hairer, Norsett &
+        Wanner, "Solving ODEs I", sec. II.4, ``sc_i = atol + rtol |y_i|``, with the motion
+        of the step in place of the value, so that it does not depend on the origin).
+    error_tolerance : the absolute part ``atol`` (m); None: ``1e-4`` times the rod length.
+    relative_tolerance : the relative part ``rtol`` (1).
+    reuse_factorisation : modified Newton (NewtonSettings.reuse_factorisation): the tangent's
+        factorisation is kept while each iteration contracts the residual at least this much,
+        also into the next step when the step size is unchanged; 0: full Newton.
+    step_hold : with the factorisation reused, an accepted step whose error would let the
+        next one grow by less than this factor keeps its size (so the factorisation stays
+        valid; Hairer & Wanner, "Solving ODEs II", sec. IV.8); 1: always grow.
     dt_min, dt_max : bounds of the adaptive step (dt_max None: the output interval).
     output_interval : time between stored states (None: every step is stored).
     max_steps : most accepted plus rejected steps.
@@ -511,7 +523,10 @@ class DynamicSettings:
     integrator: str = "generalized-alpha"
     rho_inf: float = 0.8
     adaptive: bool = True
-    error_tolerance: float = 1e-6
+    error_tolerance: float | None = None
+    relative_tolerance: float = 0.0
+    reuse_factorisation: float = 0.25
+    step_hold: float = 1.2
     dt_min: float = 1e-12
     dt_max: float | None = None
     output_interval: float | None = None
@@ -529,10 +544,19 @@ class DynamicSettings:
             raise InputError(f"integrator = {self.integrator!r}; allowed: {', '.join(INTEGRATORS)}")
         for key in ("t_end", "dt", "error_tolerance", "dt_min"):
             v = getattr(self, key)
+            if key == "error_tolerance" and v is None:
+                continue
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise InputError(f"dynamic {key} = {v!r}: must be a finite number > 0")
         if self.output_interval is not None and not self.output_interval > 0:
             raise InputError(f"output_interval = {self.output_interval!r}: must be > 0")
+        if not (math.isfinite(self.relative_tolerance) and self.relative_tolerance >= 0):
+            raise InputError(f"relative_tolerance = {self.relative_tolerance!r}: must be >= 0")
+        if not (0.0 <= self.reuse_factorisation < 1.0 and self.step_hold >= 1.0):
+            raise InputError(
+                f"reuse_factorisation = {self.reuse_factorisation!r} must be in [0, 1) and "
+                f"step_hold = {self.step_hold!r} >= 1"
+            )
         if not (math.isfinite(self.twist_damping) and 0.0 <= self.twist_damping <= 10.0):
             raise InputError(f"twist_damping = {self.twist_damping!r}: must be in [0, 10]")
 
@@ -548,6 +572,7 @@ class StepRecord:
     error: float
     accepted: bool
     reason: str = ""
+    tangents: int = 0
 
 
 @dataclass
@@ -666,6 +691,9 @@ def solve_dynamic(
     t_final = t0 + s.t_end
     integ.start(ctx, state, v6, t)
     scales = solve_scales(model, geometric_update=False)
+    atol = s.error_tolerance if s.error_tolerance is not None else 1e-4 * rod.length
+    newton_settings = replace(s.newton, reuse_factorisation=s.reuse_factorisation)
+    lu_prev, h_lu = None, math.nan  # the last factorisation and its step size
     interval = s.output_interval
     dt_max = s.dt_max if s.dt_max is not None else (interval if interval is not None else s.t_end)
     h = min(s.dt, dt_max, s.t_end)
@@ -729,11 +757,26 @@ def solve_dynamic(
                 )
                 return r, ab, ref
 
-            res = newton(residual, trial, scales.length, s.newton, floor=scales.floor)
+            res = newton(
+                residual,
+                trial,
+                scales.length,
+                newton_settings,
+                floor=scales.floor,
+                factorisation=lu_prev if h_step == h_lu else None,
+            )
+            lu_prev, h_lu = res.factorisation, h_step
             if not res.converged:
                 history.append(
                     StepRecord(
-                        t, h_step, res.iterations, res.residuals[-1], math.nan, False, res.reason
+                        t,
+                        h_step,
+                        res.iterations,
+                        res.residuals[-1],
+                        math.nan,
+                        False,
+                        res.reason,
+                        res.tangents,
                     )
                 )
                 if h_step <= s.dt_min * 1.0001:
@@ -747,15 +790,39 @@ def solve_dynamic(
                 h = max(s.dt_min, 0.25 * h_step)
                 continue
             v_new, err_nodes = integ.finish(ctx, state, v6, t, h_step, res.state)
-            err = float(np.max(err_nodes)) / s.error_tolerance if s.adaptive else 0.0
+            err = 0.0
+            if s.adaptive:
+                scale = atol
+                if s.relative_tolerance > 0:
+                    moved = np.linalg.norm(res.state.positions - state.positions, axis=1)
+                    scale = atol + s.relative_tolerance * moved
+                err = float(np.max(err_nodes / scale))
             if s.adaptive and err > 1.0 and h_step > s.dt_min * 1.0001:
                 history.append(
-                    StepRecord(t, h_step, res.iterations, res.residuals[-1], err, False, "error")
+                    StepRecord(
+                        t,
+                        h_step,
+                        res.iterations,
+                        res.residuals[-1],
+                        err,
+                        False,
+                        "error",
+                        res.tangents,
+                    )
                 )
                 h = max(s.dt_min, h_step * max(0.2, 0.9 * err ** (-1.0 / 3.0)))
                 continue
             history.append(
-                StepRecord(t, h_step, res.iterations, res.residuals[-1], err, True, res.reason)
+                StepRecord(
+                    t,
+                    h_step,
+                    res.iterations,
+                    res.residuals[-1],
+                    err,
+                    True,
+                    res.reason,
+                    res.tangents,
+                )
             )
             integ.accept()
             state = res.state
@@ -767,6 +834,8 @@ def solve_dynamic(
             if s.adaptive:
                 grow = 2.0 if err == 0 else min(2.0, max(0.5, 0.9 * err ** (-1.0 / 3.0)))
                 h_next = min(dt_max, h_step * grow)
+                if s.reuse_factorisation > 0 and 1.0 <= h_next / h_step <= s.step_hold:
+                    h_next = h_step  # keep the factorisation valid for the next step
                 # a step shortened to land on an output time does not shrink the next one
                 h = max(h_next, h) if landing else h_next
             else:

@@ -57,6 +57,15 @@ class NewtonSettings:
         larger steps are scaled down (a trust region for the first iterations).
     max_translation : largest node displacement (m) of a single Newton step, or None; with
         penalty contact this keeps a step from tunnelling through the wall.
+    divergence : a residual this many times the starting one ends the solve ("diverged").
+    stall_iterations : a residual still above the starting one after this many full Newton
+        steps (not shortened by ``max_rotation`` or ``max_translation``) ends the solve
+        ("stalled"); 0: never. The continuation solvers use it to give up on
+        a step that will not converge after a few iterations instead of ``max_iterations``.
+    reuse_factorisation : modified Newton: while each iteration contracts the residual by at
+        least this factor the tangent is neither assembled nor factorised again; 0: a fresh
+        tangent every iteration (full Newton). The time integrators use it, where the mass
+        term dominates the tangent and the old factorisation converges nearly as fast.
     """
 
     tolerance: float = 1e-9
@@ -67,6 +76,8 @@ class NewtonSettings:
     max_rotation: float = 1.0
     max_translation: float | None = None
     divergence: float = 1e12
+    stall_iterations: int = 0
+    reuse_factorisation: float = 0.0
 
     def __post_init__(self) -> None:
         from vortexfiber.errors import InputError
@@ -77,6 +88,8 @@ class NewtonSettings:
             )
         if self.max_iterations < 1 or not self.tolerance > 0:
             raise InputError("max_iterations must be >= 1 and tolerance > 0")
+        if self.stall_iterations < 0 or not 0.0 <= self.reuse_factorisation < 1.0:
+            raise InputError("need stall_iterations >= 0 and 0 <= reuse_factorisation < 1")
 
 
 @dataclass
@@ -87,6 +100,8 @@ class NewtonResult:
     residuals: list[float]
     line_search_cuts: int
     reason: str
+    tangents: int = 0  # tangent assemblies (the first included)
+    factorisation: BandLU | None = None  # the last factorisation used
 
 
 @dataclass(frozen=True)
@@ -134,6 +149,16 @@ def increment_norm(d: np.ndarray, length: float) -> float:
     return float(max(np.max(np.abs(dd[:, :3])) / length, np.max(np.abs(dd[:, 3:]))))
 
 
+def _next_needs_tangent(res: float, prev: float | None, tol: float) -> bool:
+    """Whether the next residual evaluation should also assemble the tangent: not when the
+    iteration is predicted to converge there (``res * theta <= tol`` with the last contraction
+    ``theta = res / prev``), since a tangent at the converged iterate is never used."""
+    if prev is None or not prev > 0:
+        return True
+    theta = res / prev
+    return not (theta < 1.0 and res * theta <= tol)
+
+
 def newton(
     residual: ResidualFn,
     state: RodState,
@@ -142,6 +167,8 @@ def newton(
     floor: float = 0.0,
     reference: float = 0.0,
     anchor: int = -1,
+    *,
+    factorisation: BandLU | None = None,
 ) -> NewtonResult:
     """Solve ``residual(state) = 0`` from ``state``.
 
@@ -152,12 +179,27 @@ def newton(
     residual below it counts as converged. ``anchor`` >= 0 selects the chord-rotating update
     (:func:`update_state_geometric`) anchored at that node; use it only when no other node
     has a fixed position.
+
+    Effort: the tangent is assembled only where it is used. An iterate that the last
+    contraction predicts to be converged is evaluated without it (and re-evaluated with it if
+    the prediction fails); with ``settings.reuse_factorisation`` > 0 the factorisation is kept
+    while the residual contracts at least that fast (modified Newton). A solve whose residual
+    is still above its starting value after ``settings.stall_iterations`` full steps is
+    abandoned early ("stalled"), so a step that will fail costs a few iterations, not
+    ``max_iterations``. ``factorisation`` (modified Newton only) is a factorisation of a
+    tangent near this one (the last time step's, at the same step size): the first iteration
+    uses it, and a fresh tangent follows if the residual does not contract by
+    ``reuse_factorisation``. The result's ``factorisation`` is the last one used.
     """
     x = state.positions.copy()
     q = state.quaternions.copy()
     xt = np.empty_like(x)
     qt = np.empty_like(q)
-    r, ab, ref = residual(RodState(x, q), True)
+    reuse = settings.reuse_factorisation
+    lu: BandLU | None = factorisation if reuse > 0 else None
+    r, ab, ref = residual(RodState(x, q), lu is None)
+    tangents = int(lu is None)
+    stale = lu is not None  # the given factorisation serves the first iteration
     # one force scale for the whole solve, so that successive residuals compare like with like
     ref = max(ref, reference)
     tol = max(settings.tolerance, floor / ref) if ref > 0 else settings.tolerance
@@ -165,16 +207,27 @@ def newton(
     history = [res]
     cuts = 0
     first = res
+    free = 0  # iterations whose step the trust region did not shorten
+
+    def done(converged: bool, it: int, reason: str) -> NewtonResult:
+        return NewtonResult(RodState(x, q), converged, it, history, cuts, reason, tangents, lu)
+
     for it in range(1, settings.max_iterations + 1):
         if not np.isfinite(res):
-            return NewtonResult(RodState(x, q), False, it - 1, history, cuts, "residual is NaN")
+            return done(False, it - 1, "residual is NaN")
         if res <= tol:
-            return NewtonResult(RodState(x, q), True, it - 1, history, cuts, "residual")
-        assert ab is not None
-        try:
-            lu = BandLU(ab)
-        except SolverError:
-            return NewtonResult(RodState(x, q), False, it - 1, history, cuts, "singular tangent")
+            return done(True, it - 1, "residual")
+        if ab is None and (lu is None or not (stale or _reusable(history, reuse))):
+            # the tangent was skipped at this iterate and the factorisation is not reusable
+            r, ab, _ = residual(RodState(x, q), True)
+            tangents += 1
+        if ab is not None:
+            try:
+                lu = BandLU(ab)
+            except SolverError:
+                return done(False, it - 1, "singular tangent")
+            ab = None
+        assert lu is not None
         d = lu.solve(-r)
         dnorm = increment_norm(d, length)
         rot = float(np.max(np.linalg.norm(d.reshape(-1, 6)[:, 3:], axis=1)))
@@ -183,12 +236,20 @@ def newton(
             mt = float(np.max(np.abs(d.reshape(-1, 6)[:, :3])))
             if mt * alpha > settings.max_translation:
                 alpha = settings.max_translation / mt
+        free += int(alpha == 1.0)
+        stale = False
+        # modified Newton decides on the tangent once the contraction is known (the residual
+        # alone is evaluated first); full Newton skips it only where convergence is predicted
+        want = reuse == 0 and _next_needs_tangent(
+            res, history[-2] if len(history) > 1 else None, tol
+        )
         for _ in range(settings.max_cuts + 1):
             if anchor >= 0:
                 update_state_geometric(x, q, d, alpha, xt, qt, anchor)
             else:
                 update_state(x, q, d, alpha, xt, qt)
-            r_t, ab_t, _ = residual(RodState(xt, qt), True)
+            r_t, ab_t, _ = residual(RodState(xt, qt), want)
+            tangents += int(want)
             res_t = scaled_norm(r_t, length) / ref
             if not np.isfinite(res_t):
                 cuts += 1
@@ -204,24 +265,24 @@ def newton(
             cuts += 1
             alpha *= 0.5
         if not np.isfinite(res_t):
-            return NewtonResult(
-                RodState(x, q), False, it, history, cuts, "no finite residual along the step"
-            )
+            return done(False, it, "no finite residual along the step")
         x, xt = xt, x
         q, qt = qt, q
         r, ab, res = r_t, ab_t, res_t
         history.append(res)
         if res > settings.divergence * max(first, tol):
-            return NewtonResult(RodState(x, q), False, it, history, cuts, "diverged")
+            return done(False, it, "diverged")
         if res <= tol:
-            return NewtonResult(RodState(x, q), True, it, history, cuts, "residual")
+            return done(True, it, "residual")
         if dnorm * alpha <= settings.increment_tolerance and res <= 100 * tol:
-            return NewtonResult(RodState(x, q), True, it, history, cuts, "increment")
-    return NewtonResult(
-        RodState(x, q),
-        False,
-        settings.max_iterations,
-        history,
-        cuts,
-        f"no convergence in {settings.max_iterations} iterations",
+            return done(True, it, "increment")
+        if settings.stall_iterations and free >= settings.stall_iterations and res > first:
+            return done(False, it, f"stalled (residual above its start after {it} iterations)")
+    return done(
+        False, settings.max_iterations, f"no convergence in {settings.max_iterations} iterations"
     )
+
+
+def _reusable(history: list[float], reuse: float) -> bool:
+    """Modified Newton: the last step contracted the residual at least by ``reuse``."""
+    return reuse > 0 and len(history) > 1 and history[-1] <= reuse * history[-2]

@@ -18,7 +18,7 @@ its residual *without* the regularisation meets the tolerance: a true static equ
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solv
 from vortexfiber.solvers.static import StaticSolution
 from vortexfiber.solvers.status import IncrementRecord, Status
 
-__all__ = ["PseudoTransientSettings", "solve_pseudo_transient"]
+__all__ = ["DampingController", "PseudoTransientSettings", "solve_pseudo_transient"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -41,6 +41,9 @@ class PseudoTransientSettings:
     initial_damping : c_0 in N/m^2 (None: from the load, so that the first step moves the
         fibre about ``initial_motion`` times its length).
     initial_motion : fraction of the fibre length moved by the first pseudo step.
+    start_damping : the regularisation of the first step (None: ``initial_damping``); a
+        re-solve from an equilibrium (raised contact stiffness) starts where the last march
+        ended (``diagnostics["damping"]``) instead of at c_0.
     max_steps : pseudo-time steps allowed.
     switch_residual : once the true relative residual is below this (or c has fallen below
         ``final_damping * c_0``) the unregularised Newton solve is attempted from the current
@@ -50,10 +53,19 @@ class PseudoTransientSettings:
     easy_iterations : a step whose Newton solve took at most this many iterations halves c.
     max_motion : largest node motion per step as a fraction of the fibre length; larger
         motions make the next step shorter.
+    failure_margin, memory_decay : the controller's memory of failed steps. A step whose
+        Newton solve failed at the regularisation c_f is retried at 4 c_f, and from then on c
+        stays above a floor, ``failure_margin * c_f`` at first, that shrinks by
+        ``memory_decay`` per converged step: without it the controller halves c straight back
+        to the value that failed, and every third step fails (4,300 of the 7,202 Newton
+        iterations of the default scenario went into failed steps before this memory).
+    stall_iterations : a step's Newton solve whose residual is still above its start after
+        this many iterations is abandoned (NewtonSettings.stall_iterations); 0: never.
     newton : Newton settings of each step.
     """
 
     initial_damping: float | None = None
+    start_damping: float | None = None
     initial_motion: float = 0.01
     max_steps: int = 400
     final_damping: float = 1e-4
@@ -61,12 +73,20 @@ class PseudoTransientSettings:
     growth_limit: float = 2.0
     max_motion: float = 0.05
     easy_iterations: int = 6
+    failure_margin: float = 1.5
+    memory_decay: float = 0.95
+    stall_iterations: int = 10
     store_every: int = 1
     newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(max_iterations=15))
 
     def __post_init__(self) -> None:
         if self.max_steps < 1 or not 0 < self.initial_motion < 1:
             raise InputError("pseudo-transient: need max_steps >= 1 and 0 < initial_motion < 1")
+        if self.failure_margin < 1 or not 0 < self.memory_decay <= 1 or self.stall_iterations < 0:
+            raise InputError(
+                "pseudo-transient: need failure_margin >= 1, 0 < memory_decay <= 1 and "
+                "stall_iterations >= 0"
+            )
 
 
 def stall_message(step: int) -> str:
@@ -101,6 +121,61 @@ def next_damping(
     if motion > settings.max_motion:
         ratio = max(ratio, motion / settings.max_motion)
     return c * float(np.clip(ratio, 1.0 / settings.growth_limit, settings.growth_limit))
+
+
+class DampingController:
+    """The regularisation ``c`` of the pseudo-time march, with the memory of failed steps.
+
+    ``c0`` is the reference regularisation (the stall bound is ``1e8 c0``, the switch to the
+    plain solve ``final_damping * c0``); ``c`` the current one (default ``c0``), so that a
+    re-solve (a raised contact stiffness) can go on from where the last march ended.
+    """
+
+    def __init__(self, c0: float, settings: PseudoTransientSettings, c: float | None = None):
+        self.c0 = c0
+        self.c = c0 if c is None else c
+        self.settings = settings
+        self.floor = 0.0
+        self.plain_below = np.inf  # after a failed plain solve: the residual to reach first
+
+    def failed(self) -> bool:
+        """A step failed: retry at 4 c and remember c. True when c passed the stall bound."""
+        self.floor = max(self.floor, self.settings.failure_margin * self.c)
+        self.c *= 4.0
+        return self.c > 1e8 * self.c0
+
+    def converged(
+        self, *, residual: float, last_residual: float, motion: float, iterations: int
+    ) -> None:
+        """A step converged: the next c (:func:`next_damping`), kept above the fading floor."""
+        self.floor *= self.settings.memory_decay
+        c = next_damping(
+            self.c,
+            self.settings,
+            residual=residual,
+            last_residual=last_residual,
+            motion=motion,
+            iterations=iterations,
+        )
+        self.c = max(c, min(self.floor, self.c))
+
+    def plain_due(self, residual: float) -> bool:
+        """Whether to try the unregularised solve (residual relative to the reference): once
+        the residual or c is small enough, and after a failed attempt only once the residual
+        has halved since."""
+        return residual <= self.plain_below and (
+            residual <= self.settings.switch_residual
+            or self.c <= self.settings.final_damping * self.c0
+        )
+
+    def plain_failed(self, residual: float) -> None:
+        """The unregularised solve failed at this residual: march on until it has halved."""
+        self.plain_below = 0.5 * residual
+
+
+def step_newton(settings: PseudoTransientSettings) -> NewtonSettings:
+    """The Newton settings of a regularised step (with the stall test)."""
+    return replace(settings.newton, stall_iterations=settings.stall_iterations)
 
 
 class _Damper:
@@ -181,7 +256,7 @@ def solve_pseudo_transient(
     else:
         # first step moves about initial_motion * L: c l dx ~ load per length
         c0 = (fext / max(float(np.mean(damper.seg)), 1e-300)) / (settings.initial_motion * length)
-    c = c0
+    ctl = DampingController(c0, settings, settings.start_damping)
     t0 = time.perf_counter()
     xs, qs, taus = [state.positions.copy()], [state.quaternions.copy()], [0.0]
     history: list[IncrementRecord] = []
@@ -193,8 +268,10 @@ def solve_pseudo_transient(
 
         bar = tqdm(desc="pseudo-time steps", unit="step", leave=False)
     last_res = res
+    step_settings = step_newton(settings)
     try:
         for k in range(settings.max_steps):
+            c = ctl.c
             damper.c = c
             damper.set_previous(state)
 
@@ -202,7 +279,7 @@ def solve_pseudo_transient(
                 r, ab, _ = model.residual(s, 1.0, tangent, extra=(damper.terms(s),))
                 return r, ab, ref
 
-            result = newton(residual, state, length, settings.newton, floor, base_force, anchor)
+            result = newton(residual, state, length, step_settings, floor, base_force, anchor)
             rec = IncrementRecord(
                 load_factor=1.0,
                 step=1.0 / c if c > 0 else np.inf,
@@ -216,8 +293,7 @@ def solve_pseudo_transient(
                 bar.update(1)
                 bar.set_postfix(residual=f"{last_res / ref:.1e}", damping=f"{c / c0:.1e}")
             if not result.converged:
-                c *= 4.0
-                if c > 1e8 * c0:
+                if ctl.failed():
                     message = stall_message(k)
                     break
                 continue
@@ -228,16 +304,19 @@ def solve_pseudo_transient(
                 xs.append(state.positions.copy())
                 qs.append(state.quaternions.copy())
                 taus.append(tau)
-            if res / ref <= settings.switch_residual or c <= settings.final_damping * c0:
+            if ctl.plain_due(res / ref):
                 # close to equilibrium: the unregularised Newton solve decides
                 plain = newton(
                     lambda s_, tangent: (*model.residual(s_, 1.0, tangent)[:2], ref),
                     state,
                     length,
-                    settings.newton,
+                    step_settings,
                     floor,
                     base_force,
                     anchor,
+                )
+                history.append(
+                    IncrementRecord(1.0, np.inf, plain.iterations, plain.residuals, plain.converged)
                 )
                 if plain.converged:
                     state = plain.state
@@ -252,16 +331,12 @@ def solve_pseudo_transient(
                         ),
                     )
                     break
+                ctl.plain_failed(res / ref)
             # SER: the pseudo step grows as the true residual falls; easy Newton solves and small
             # motions let it grow further, large motions shrink it
             motion = float(np.max(np.abs(state.positions - damper.prev))) / length
-            c = next_damping(
-                c,
-                settings,
-                residual=res,
-                last_residual=last_res,
-                motion=motion,
-                iterations=result.iterations,
+            ctl.converged(
+                residual=res, last_residual=last_res, motion=motion, iterations=result.iterations
             )
             last_res = res
         else:
@@ -286,7 +361,7 @@ def solve_pseudo_transient(
         message=message,
         history=history,
         wall_time=time.perf_counter() - t0,
-        diagnostics={"pseudo_time": np.array(taus), "initial_damping": c0},
+        diagnostics={"pseudo_time": np.array(taus), "initial_damping": c0, "damping": ctl.c},
     )
     if status is not Status.CONVERGED and raise_on_failure:
         raise SolverError(message)

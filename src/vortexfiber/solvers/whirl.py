@@ -40,9 +40,9 @@ from vortexfiber.rod.mesh import RodState
 from vortexfiber.solvers.linalg import BandLU
 from vortexfiber.solvers.newton import scaled_norm, solve_scales
 from vortexfiber.solvers.pseudo import (
+    DampingController,
     PseudoTransientSettings,
     _Damper,
-    next_damping,
     stall_message,
 )
 from vortexfiber.solvers.static import StaticSolution
@@ -61,6 +61,7 @@ class WhirlResult:
     iterations: int
     residuals: list[float]
     reason: str
+    tangents: int = 0
 
 
 def air_torque(drag_force: np.ndarray, positions: np.ndarray) -> float:
@@ -109,37 +110,53 @@ def _bordered_newton(
     tol: float,
     max_iterations: int,
     max_rotation: float,
+    max_translation: float | None = None,
+    stall_iterations: int = 0,
 ) -> WhirlResult:
+    """Newton on the bordered system (see the module docstring) from ``(state, omega)``.
+
+    The step is capped like :func:`vortexfiber.solvers.newton.newton`'s: at most
+    ``max_rotation`` rad and ``max_translation`` m (None: no cap) on any node, with the whirl
+    rate's update scaled alike. An iterate that the last contraction predicts to be converged
+    is evaluated without the tangent first; a solve still above its starting residual after
+    ``stall_iterations`` iterations (0: never) is abandoned ("stalled").
+    """
     rod = model.rod
     length = rod.length
     fixed = model.fixed_mask()
     x, q = state.positions.copy(), state.quaternions.copy()
     xt, qt = np.empty_like(x), np.empty_like(q)
+    k_drag = model.loads.index(drag)
 
-    def evaluate(s: RodState, om: float):
+    def evaluate(s: RodState, om: float, tangent: bool):
         drag.frame_rotation = om
         if centrifugal is not None:
             centrifugal.omega = om
         extra = (damper.terms(s),) if damper is not None else ()
-        r, ab, terms = model.residual(s, 1.0, True, extra=extra)
-        k = model.loads.index(drag)
-        dterm = terms[k]
+        r, ab, terms = model.residual(s, 1.0, tangent, extra=extra)
+        dterm = terms[k_drag]
         torque = air_torque(dterm.force, s.positions)
         return r, ab, dterm, torque
 
     s = RodState(x, q)
-    r, ab, dterm, torque = evaluate(s, omega)
+    r, ab, dterm, torque = evaluate(s, omega, True)
+    tangents = 1
+    free = 0  # iterations whose step the caps did not shorten
     history: list[float] = []
     for it in range(max_iterations + 1):
         res = max(scaled_norm(r, length) / ref, abs(torque) / torque_ref)
         history.append(res)
         if not np.isfinite(res):
-            return WhirlResult(s, omega, False, it, history, "residual is NaN")
+            return WhirlResult(s, omega, False, it, history, "residual is NaN", tangents)
         if res <= tol:
-            return WhirlResult(s, omega, True, it, history, "residual")
+            return WhirlResult(s, omega, True, it, history, "residual", tangents)
         if it == max_iterations:
             break
-        assert ab is not None
+        if stall_iterations and free >= stall_iterations and res > history[0]:
+            return WhirlResult(s, omega, False, it, history, "stalled", tangents)
+        if ab is None:  # skipped on a predicted convergence that did not come
+            r, ab, dterm, torque = evaluate(s, omega, True)
+            tangents += 1
         dfd = drag.omega_derivative(rod, s)
         dr_dom = -dfd.reshape(-1)
         if centrifugal is not None:
@@ -151,23 +168,32 @@ def _bordered_newton(
         try:
             lu = BandLU(ab)
         except SolverError:
-            return WhirlResult(s, omega, False, it, history, "singular tangent")
+            return WhirlResult(s, omega, False, it, history, "singular tangent", tangents)
         y = lu.solve(-r)
         z = lu.solve(dr_dom)
         denom = dT_dom - float(dT_dq @ z)
         if denom == 0 or not np.isfinite(denom):
-            return WhirlResult(s, omega, False, it, history, "torque balance is singular")
+            return WhirlResult(s, omega, False, it, history, "torque balance is singular", tangents)
         dom = (-torque - float(dT_dq @ y)) / denom
         d = y - z * dom
-        rot = float(np.max(np.linalg.norm(d.reshape(-1, 6)[:, 3:], axis=1)))
+        dd = d.reshape(-1, 6)
+        rot = float(np.max(np.linalg.norm(dd[:, 3:], axis=1)))
         alpha = 1.0 if rot <= max_rotation else max_rotation / rot
+        if max_translation is not None:
+            mt = float(np.max(np.abs(dd[:, :3])))
+            if mt * alpha > max_translation:
+                alpha = max_translation / mt
+        free += int(alpha == 1.0)
         update_state_geometric(x, q, d, alpha, xt, qt, anchor)
         x, xt = xt, x
         q, qt = qt, q
         omega += alpha * dom
         s = RodState(x, q)
-        r, ab, dterm, torque = evaluate(s, omega)
-    return WhirlResult(s, omega, False, max_iterations, history, "no convergence")
+        theta = res / history[-2] if len(history) > 1 and history[-2] > 0 else 1.0
+        want = not (theta < 1.0 and res * theta <= tol)
+        r, ab, dterm, torque = evaluate(s, omega, want)
+        tangents += int(want)
+    return WhirlResult(s, omega, False, max_iterations, history, "no convergence", tangents)
 
 
 def solve_whirl(
@@ -213,7 +239,7 @@ def solve_whirl(
         if settings.initial_damping is not None
         else (ref / float(np.mean(damper.seg))) / (settings.initial_motion * length)
     )
-    c = c0
+    ctl = DampingController(c0, settings, settings.start_damping)
     t0 = time.perf_counter()
     xs, qs, oms = [state.positions.copy()], [state.quaternions.copy()], [omega]
     history: list[IncrementRecord] = []
@@ -226,8 +252,14 @@ def solve_whirl(
         # the step count is open-ended (it ends when the residual is met): count, rate, residual
         bar = tqdm(desc="steady whirl, pseudo-time steps", unit="step", leave=False)
     newton_it = settings.newton.max_iterations
+    caps = (
+        settings.newton.max_rotation,
+        settings.newton.max_translation,
+        settings.stall_iterations,
+    )
     try:
         for k in range(settings.max_steps):
+            c = ctl.c
             damper.c = c
             damper.set_previous(state)
             res_step = _bordered_newton(
@@ -242,7 +274,7 @@ def solve_whirl(
                 torque_ref,
                 tol,
                 newton_it,
-                settings.newton.max_rotation,
+                *caps,
             )
             history.append(
                 IncrementRecord(
@@ -252,8 +284,7 @@ def solve_whirl(
             if bar is not None:
                 bar.update(1)
             if not res_step.converged:
-                c *= 4.0
-                if c > 1e8 * c0:
+                if ctl.failed():
                     message = stall_message(k)
                     break
                 continue
@@ -271,7 +302,7 @@ def solve_whirl(
             )
             if bar is not None:
                 bar.set_postfix(residual=f"{res:.1e}", omega=f"{omega:.3g}")
-            if res <= settings.switch_residual or c <= settings.final_damping * c0:
+            if ctl.plain_due(res):
                 final = _bordered_newton(
                     model,
                     drag,
@@ -284,16 +315,16 @@ def solve_whirl(
                     torque_ref,
                     tol,
                     newton_it,
-                    settings.newton.max_rotation,
+                    *caps,
+                )
+                history.append(
+                    IncrementRecord(1.0, np.inf, final.iterations, final.residuals, final.converged)
                 )
                 if final.converged:
                     state, omega = final.state, final.omega
                     xs.append(state.positions.copy())
                     qs.append(state.quaternions.copy())
                     oms.append(omega)
-                    history.append(
-                        IncrementRecord(1.0, np.inf, final.iterations, final.residuals, True)
-                    )
                     status = Status.CONVERGED
                     message = (
                         f"steady whirl at {omega:.4g} rad/s ({omega * 30 / np.pi:.4g} rpm) by "
@@ -301,9 +332,8 @@ def solve_whirl(
                         f"solve ({final.iterations} iterations)"
                     )
                     break
-            c = next_damping(
-                c,
-                settings,
+                ctl.plain_failed(res)
+            ctl.converged(
                 residual=res,
                 last_residual=last_res,
                 motion=motion,
@@ -330,7 +360,12 @@ def solve_whirl(
         message=message,
         history=history,
         wall_time=time.perf_counter() - t0,
-        diagnostics={"omega": omega, "omega_history": np.array(oms), "initial_damping": c0},
+        diagnostics={
+            "omega": omega,
+            "omega_history": np.array(oms),
+            "initial_damping": c0,
+            "damping": ctl.c,
+        },
     )
     if status is not Status.CONVERGED and raise_on_failure:
         raise SolverError(message)
