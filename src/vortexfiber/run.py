@@ -55,6 +55,7 @@ from vortexfiber.errors import InputError, VortexfiberError
 from vortexfiber.report import REPORT_NAME
 from vortexfiber.scenario import ScenarioRun, solve_scenario
 from vortexfiber.solvers.dynamic import DynamicSolution
+from vortexfiber.solvers.status import iteration_effort
 
 __all__ = [
     "FIGURE_NAME",
@@ -249,16 +250,10 @@ def _solver_effort(res: ScenarioRun) -> dict[str, Any]:
 
 
 def _iteration_effort(steps: list[tuple[int, bool]], wall_time: float) -> dict[str, Any]:
-    """Failed steps (or rejected time steps), the Newton iterations they took and their share
-    of all iterations, and the solve's wall time per Newton iteration."""
-    total = sum(it for it, _ in steps)
-    wasted = sum(it for it, ok in steps if not ok)
-    return {
-        "failed_steps": sum(1 for _, ok in steps if not ok),
-        "wasted_newton_iterations": wasted,
-        "wasted_iteration_fraction": wasted / total if total else 0.0,
-        "time_per_iteration_s": wall_time / total if total else None,
-    }
+    """Failed steps, their Newton iterations and share, wall time per iteration."""
+    eff = dict(iteration_effort(steps, wall_time))
+    eff.pop("newton_iterations")
+    return eff
 
 
 def _summary_data(

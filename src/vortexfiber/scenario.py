@@ -46,6 +46,7 @@ from vortexfiber.solvers.dynamic import DynamicSolution
 from vortexfiber.solvers.newton import NewtonSettings
 from vortexfiber.solvers.pseudo import PseudoTransientSettings, solve_pseudo_transient
 from vortexfiber.solvers.static import StaticSettings, StaticSolution, solve_static
+from vortexfiber.solvers.status import iteration_effort
 from vortexfiber.solvers.whirl import solve_whirl
 
 __all__ = [
@@ -476,6 +477,9 @@ def solve_scenario(
             f"penetration bound, {len(sol.history)} pseudo-time steps in all"
         )
     sol.wall_time = time.perf_counter() - t0  # the whole solve, all penalty rounds
+    sol.diagnostics["effort"] = iteration_effort(
+        [(h.iterations, h.converged) for h in sol.history], sol.wall_time
+    )
     steps = _output_steps(len(sol.positions), 200)
     rod = p.model.rod
     drag_f, contact_f, gaps, casing_gaps = [], [], [], []

@@ -70,7 +70,7 @@ from vortexfiber.rod.assembly import assemble_internal, update_state
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import quaternions_to_matrices, rotation_vectors
 from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
-from vortexfiber.solvers.status import Status
+from vortexfiber.solvers.status import Status, iteration_effort
 
 __all__ = [
     "INTEGRATORS",
@@ -871,7 +871,14 @@ def solve_dynamic(
         history=history,
         wall_time=time.perf_counter() - t_start,
         integrator=integ.name,
-        diagnostics={"accepted_steps": accepted, "rejected_steps": rejected},
+        diagnostics={
+            "accepted_steps": accepted,
+            "rejected_steps": rejected,
+            "tangents": sum(r.tangents for r in history),
+            **iteration_effort(
+                [(r.iterations, r.accepted) for r in history], time.perf_counter() - t_start
+            ),
+        },
     )
 
 

@@ -58,9 +58,8 @@ class NewtonSettings:
     max_translation : largest node displacement (m) of a single Newton step, or None; with
         penalty contact this keeps a step from tunnelling through the wall.
     divergence : a residual this many times the starting one ends the solve ("diverged").
-    stall_iterations : a residual still above the starting one after this many full Newton
-        steps (not shortened by ``max_rotation`` or ``max_translation``) ends the solve
-        ("stalled"); 0: never. The continuation solvers use it to give up on
+    stall_iterations : a residual still above the starting one after this many iterations
+        ends the solve ("stalled"); 0: never. The continuation solvers use it to give up on
         a step that will not converge after a few iterations instead of ``max_iterations``.
     reuse_factorisation : modified Newton: while each iteration contracts the residual by at
         least this factor the tangent is neither assembled nor factorised again; 0: a fresh
@@ -149,14 +148,16 @@ def increment_norm(d: np.ndarray, length: float) -> float:
     return float(max(np.max(np.abs(dd[:, :3])) / length, np.max(np.abs(dd[:, 3:]))))
 
 
-def _next_needs_tangent(res: float, prev: float | None, tol: float) -> bool:
-    """Whether the next residual evaluation should also assemble the tangent: not when the
-    iteration is predicted to converge there (``res * theta <= tol`` with the last contraction
-    ``theta = res / prev``), since a tangent at the converged iterate is never used."""
+def next_needs_tangent(res: float, prev: float | None, tol: float) -> bool:
+    """Whether the next residual evaluation of a Newton iteration should also assemble the
+    tangent: not when the quadratic model of the last contraction ``theta = res / prev``
+    predicts convergence there (``res theta^2`` within a factor 1000 of ``tol``, with
+    ``theta < 1/2``), since a tangent at the converged iterate is never used. A wrong
+    prediction costs one extra residual evaluation, a small fraction of a tangent's cost."""
     if prev is None or not prev > 0:
         return True
     theta = res / prev
-    return not (theta < 1.0 and res * theta <= tol)
+    return not (theta < 0.5 and res * theta * theta <= 1e3 * tol)
 
 
 def newton(
@@ -184,7 +185,7 @@ def newton(
     contraction predicts to be converged is evaluated without it (and re-evaluated with it if
     the prediction fails); with ``settings.reuse_factorisation`` > 0 the factorisation is kept
     while the residual contracts at least that fast (modified Newton). A solve whose residual
-    is still above its starting value after ``settings.stall_iterations`` full steps is
+    is still above its starting value after ``settings.stall_iterations`` iterations is
     abandoned early ("stalled"), so a step that will fail costs a few iterations, not
     ``max_iterations``. ``factorisation`` (modified Newton only) is a factorisation of a
     tangent near this one (the last time step's, at the same step size): the first iteration
@@ -207,7 +208,6 @@ def newton(
     history = [res]
     cuts = 0
     first = res
-    free = 0  # iterations whose step the trust region did not shorten
 
     def done(converged: bool, it: int, reason: str) -> NewtonResult:
         return NewtonResult(RodState(x, q), converged, it, history, cuts, reason, tangents, lu)
@@ -236,11 +236,10 @@ def newton(
             mt = float(np.max(np.abs(d.reshape(-1, 6)[:, :3])))
             if mt * alpha > settings.max_translation:
                 alpha = settings.max_translation / mt
-        free += int(alpha == 1.0)
         stale = False
         # modified Newton decides on the tangent once the contraction is known (the residual
         # alone is evaluated first); full Newton skips it only where convergence is predicted
-        want = reuse == 0 and _next_needs_tangent(
+        want = reuse == 0 and next_needs_tangent(
             res, history[-2] if len(history) > 1 else None, tol
         )
         for _ in range(settings.max_cuts + 1):
@@ -276,7 +275,7 @@ def newton(
             return done(True, it, "residual")
         if dnorm * alpha <= settings.increment_tolerance and res <= 100 * tol:
             return done(True, it, "increment")
-        if settings.stall_iterations and free >= settings.stall_iterations and res > first:
+        if settings.stall_iterations and it >= settings.stall_iterations and res > first:
             return done(False, it, f"stalled (residual above its start after {it} iterations)")
     return done(
         False, settings.max_iterations, f"no convergence in {settings.max_iterations} iterations"

@@ -29,7 +29,7 @@ from vortexfiber.rod.mesh import RodState
 from vortexfiber.rod.rotations import jl_inv_coefficient, quat_conj, quat_log, quat_mul
 from vortexfiber.solvers.newton import NewtonSettings, newton, scaled_norm, solve_scales
 from vortexfiber.solvers.static import StaticSolution
-from vortexfiber.solvers.status import IncrementRecord, Status
+from vortexfiber.solvers.status import IncrementRecord, Status, iteration_effort
 
 __all__ = ["DampingController", "PseudoTransientSettings", "solve_pseudo_transient"]
 
@@ -73,9 +73,9 @@ class PseudoTransientSettings:
     growth_limit: float = 2.0
     max_motion: float = 0.05
     easy_iterations: int = 6
-    failure_margin: float = 1.5
-    memory_decay: float = 0.95
-    stall_iterations: int = 10
+    failure_margin: float = 2.0
+    memory_decay: float = 0.97
+    stall_iterations: int = 12
     store_every: int = 1
     newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(max_iterations=15))
 
@@ -361,7 +361,14 @@ def solve_pseudo_transient(
         message=message,
         history=history,
         wall_time=time.perf_counter() - t0,
-        diagnostics={"pseudo_time": np.array(taus), "initial_damping": c0, "damping": ctl.c},
+        diagnostics={
+            "pseudo_time": np.array(taus),
+            "initial_damping": c0,
+            "damping": ctl.c,
+            "effort": iteration_effort(
+                [(h.iterations, h.converged) for h in history], time.perf_counter() - t0
+            ),
+        },
     )
     if status is not Status.CONVERGED and raise_on_failure:
         raise SolverError(message)

@@ -38,7 +38,7 @@ from vortexfiber.problem import Model
 from vortexfiber.rod.assembly import update_state_geometric
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.solvers.linalg import BandLU
-from vortexfiber.solvers.newton import scaled_norm, solve_scales
+from vortexfiber.solvers.newton import next_needs_tangent, scaled_norm, solve_scales
 from vortexfiber.solvers.pseudo import (
     DampingController,
     PseudoTransientSettings,
@@ -46,7 +46,7 @@ from vortexfiber.solvers.pseudo import (
     stall_message,
 )
 from vortexfiber.solvers.static import StaticSolution
-from vortexfiber.solvers.status import IncrementRecord, Status
+from vortexfiber.solvers.status import IncrementRecord, Status, iteration_effort
 
 __all__ = ["WhirlResult", "air_torque", "initial_whirl_rate", "solve_whirl"]
 
@@ -141,7 +141,6 @@ def _bordered_newton(
     s = RodState(x, q)
     r, ab, dterm, torque = evaluate(s, omega, True)
     tangents = 1
-    free = 0  # iterations whose step the caps did not shorten
     history: list[float] = []
     for it in range(max_iterations + 1):
         res = max(scaled_norm(r, length) / ref, abs(torque) / torque_ref)
@@ -152,7 +151,7 @@ def _bordered_newton(
             return WhirlResult(s, omega, True, it, history, "residual", tangents)
         if it == max_iterations:
             break
-        if stall_iterations and free >= stall_iterations and res > history[0]:
+        if stall_iterations and it >= stall_iterations and res > history[0]:
             return WhirlResult(s, omega, False, it, history, "stalled", tangents)
         if ab is None:  # skipped on a predicted convergence that did not come
             r, ab, dterm, torque = evaluate(s, omega, True)
@@ -183,14 +182,12 @@ def _bordered_newton(
             mt = float(np.max(np.abs(dd[:, :3])))
             if mt * alpha > max_translation:
                 alpha = max_translation / mt
-        free += int(alpha == 1.0)
         update_state_geometric(x, q, d, alpha, xt, qt, anchor)
         x, xt = xt, x
         q, qt = qt, q
         omega += alpha * dom
         s = RodState(x, q)
-        theta = res / history[-2] if len(history) > 1 and history[-2] > 0 else 1.0
-        want = not (theta < 1.0 and res * theta <= tol)
+        want = next_needs_tangent(res, history[-2] if len(history) > 1 else None, tol)
         r, ab, dterm, torque = evaluate(s, omega, want)
         tangents += int(want)
     return WhirlResult(s, omega, False, max_iterations, history, "no convergence", tangents)
@@ -365,6 +362,9 @@ def solve_whirl(
             "omega_history": np.array(oms),
             "initial_damping": c0,
             "damping": ctl.c,
+            "effort": iteration_effort(
+                [(h.iterations, h.converged) for h in history], time.perf_counter() - t0
+            ),
         },
     )
     if status is not Status.CONVERGED and raise_on_failure:
