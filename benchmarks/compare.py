@@ -130,7 +130,9 @@ def _release(repeat: int = 3) -> dict[str, Any]:
 
     model, static = bd.bent_cantilever(bd.N_ELEMENTS)
     fixed = bd.release(model, static, "fixed", repeat, dt=bd.SAMPLE, adaptive=False, rho_inf=1.0)
-    adaptive = bd.release(model, static, "adaptive", repeat, dt=1e-5, adaptive=True)
+    adaptive = bd.release(
+        model, static, "adaptive", repeat, dt=1e-5, adaptive=True, error_tolerance=1e-6
+    )
     return {
         "time": fixed.wall + adaptive.wall,
         "fixed_s": fixed.wall,

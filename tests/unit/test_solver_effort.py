@@ -32,8 +32,15 @@ def test_no_tangent_at_the_converged_iterate() -> None:
     model = cantilever(20).add_force(-1, [0.0, 10.0, 0.0])
     residual, calls = _counting(model)
     sc = solve_scales(model)
-    res = newton(residual, model.impose(model.rod.reference_state(), 1.0), sc.length,
-                 NewtonSettings(max_iterations=40), sc.floor, sc.base_force, sc.anchor)  # fmt: skip
+    res = newton(
+        residual,
+        model.impose(model.rod.reference_state(), 1.0),
+        sc.length,
+        NewtonSettings(max_iterations=40),
+        sc.floor,
+        sc.base_force,
+        sc.anchor,
+    )
     assert res.converged
     # every tangent assembled was factorised and used: one per iteration, none at the end
     assert calls["tangent"] == res.tangents == res.iterations
@@ -49,8 +56,14 @@ def test_modified_newton_same_answer_fewer_tangents() -> None:
     start = model.impose(model.rod.reference_state(), 1.0)
     full = newton(_counting(model)[0], start, sc.length, NewtonSettings(), sc.floor, 1.0)
     residual, calls = _counting(model)
-    mod = newton(residual, start, sc.length,
-                 NewtonSettings(max_iterations=200, reuse_factorisation=0.9), sc.floor, 1.0)  # fmt: skip
+    mod = newton(
+        residual,
+        start,
+        sc.length,
+        NewtonSettings(max_iterations=200, reuse_factorisation=0.9),
+        sc.floor,
+        1.0,
+    )
     assert full.converged and mod.converged
     np.testing.assert_allclose(mod.state.positions, full.state.positions, atol=1e-9)
     # linear convergence with old factorisations: more iterations, fewer tangents
@@ -81,8 +94,9 @@ def test_stall_ends_a_hopeless_solve_early() -> None:
     start = vf.RodState(np.full((n, 3), 2.0), np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)))
     settings = NewtonSettings(max_iterations=6, tolerance=1e-10)
     plain = newton(residual, start, 1.0, settings)
-    stalled = newton(residual, start, 1.0, NewtonSettings(
-        max_iterations=6, tolerance=1e-10, stall_iterations=3))  # fmt: skip
+    stalled = newton(
+        residual, start, 1.0, NewtonSettings(max_iterations=6, tolerance=1e-10, stall_iterations=3)
+    )
     assert not plain.converged and plain.iterations == 6
     assert plain.state.positions[0, 0] != pytest.approx(0.0)
     assert plain.residuals[1] == pytest.approx(np.arctan(2 - 5 * np.arctan(2)) * -1, rel=1e-12)
@@ -134,13 +148,28 @@ def _release_model():
 def test_scaled_error_and_factorisation_reuse_keep_the_trajectory() -> None:
     model, start = _release_model()
     base = dict(t_end=2e-3, dt=1e-5, output_interval=5e-4)
-    ref = solve_dynamic(model, start, settings=DynamicSettings(
-        **base, error_tolerance=1e-9, reuse_factorisation=0.0))  # fmt: skip
-    full = solve_dynamic(model, start, settings=DynamicSettings(
-        **base, error_tolerance=1e-6, reuse_factorisation=0.0))  # fmt: skip
-    reuse = solve_dynamic(model, start, settings=DynamicSettings(**base, error_tolerance=1e-6))
-    scaled = solve_dynamic(model, start, settings=DynamicSettings(
-        **base, error_tolerance=1e-6, relative_tolerance=1.0))  # fmt: skip
+    ref = solve_dynamic(
+        model,
+        start,
+        settings=DynamicSettings(**base, error_tolerance=1e-9, reuse_factorisation=0.0),
+    )
+    full = solve_dynamic(
+        model,
+        start,
+        settings=DynamicSettings(**base, error_tolerance=1e-6, reuse_factorisation=0.0),
+    )
+    reuse = solve_dynamic(
+        model,
+        start,
+        settings=DynamicSettings(**base, error_tolerance=1e-6, reuse_factorisation=0.25),
+    )
+    scaled = solve_dynamic(
+        model,
+        start,
+        settings=DynamicSettings(
+            **base, error_tolerance=1e-6, reuse_factorisation=0.25, relative_tolerance=1.0
+        ),
+    )
 
     def tangents(sol):
         return sum(r.tangents for r in sol.history)

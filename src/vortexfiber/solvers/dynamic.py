@@ -525,7 +525,7 @@ class DynamicSettings:
     adaptive: bool = True
     error_tolerance: float | None = None
     relative_tolerance: float = 0.0
-    reuse_factorisation: float = 0.25
+    reuse_factorisation: float = 0.0
     step_hold: float = 1.2
     dt_min: float = 1e-12
     dt_max: float | None = None

@@ -58,9 +58,13 @@ class PseudoTransientSettings:
         stays above a floor, ``failure_margin * c_f`` at first, that shrinks by
         ``memory_decay`` per converged step: without it the controller halves c straight back
         to the value that failed, and every third step fails (4,300 of the 7,202 Newton
-        iterations of the default scenario went into failed steps before this memory).
+        iterations of the default scenario went into failed steps before this memory). A
+        failure while the floor is still above a quarter of c drops the memory instead
+        (failures that a larger c does not cure). A judgement, tuned on the default scenario
+        at 10, 100 and 400 elements.
     stall_iterations : a step's Newton solve whose residual is still above its start after
-        this many iterations is abandoned (NewtonSettings.stall_iterations); 0: never.
+        this many iterations is abandoned (NewtonSettings.stall_iterations); 0: never. The
+        retry of a failed step gets the full ``newton.max_iterations``.
     newton : Newton settings of each step.
     """
 
@@ -93,7 +97,7 @@ def stall_message(step: int) -> str:
     """The failure message of a march whose Newton solves fail at any regularisation."""
     return (
         "pseudo-transient continuation stalled: Newton failed even with a regularisation 1e8 "
-        f"times the initial one (step {step + 1}); refine the mesh (mesh.elements, "
+        f"times the last one that converged (step {step + 1}); refine the mesh (mesh.elements, "
         "mesh.grading) or check the loads"
     )
 
@@ -126,9 +130,10 @@ def next_damping(
 class DampingController:
     """The regularisation ``c`` of the pseudo-time march, with the memory of failed steps.
 
-    ``c0`` is the reference regularisation (the stall bound is ``1e8 c0``, the switch to the
-    plain solve ``final_damping * c0``); ``c`` the current one (default ``c0``), so that a
-    re-solve (a raised contact stiffness) can go on from where the last march ended.
+    ``c0`` is the reference regularisation (the switch to the plain solve is at
+    ``final_damping * c0``); ``c`` the current one (default ``c0``), so that a re-solve can go
+    on from where a march ended. The march stalls when c has grown 1e8 times over the last
+    converged step's (13 failures in a row).
     """
 
     def __init__(self, c0: float, settings: PseudoTransientSettings, c: float | None = None):
@@ -136,18 +141,27 @@ class DampingController:
         self.c = c0 if c is None else c
         self.settings = settings
         self.floor = 0.0
+        self.working = self.c  # the c of the last converged step (the stall bound's base)
         self.plain_below = np.inf  # after a failed plain solve: the residual to reach first
 
     def failed(self) -> bool:
-        """A step failed: retry at 4 c and remember c. True when c passed the stall bound."""
-        self.floor = max(self.floor, self.settings.failure_margin * self.c)
+        """A step failed: retry at 4 c and remember c (a floor ``failure_margin * c``), unless
+        a floor from an earlier failure is still in force: then the failures do not depend on
+        c alone, and the memory is dropped instead (a floor raised on every failure would
+        grow without bound on a mesh whose steps fail at random). True when c passed the stall
+        bound."""
+        if 4.0 * self.floor > self.c:
+            self.floor = 0.0
+        else:
+            self.floor = self.settings.failure_margin * self.c
         self.c *= 4.0
-        return self.c > 1e8 * self.c0
+        return self.c > 1e8 * self.working
 
     def converged(
         self, *, residual: float, last_residual: float, motion: float, iterations: int
     ) -> None:
         """A step converged: the next c (:func:`next_damping`), kept above the fading floor."""
+        self.working = self.c
         self.floor *= self.settings.memory_decay
         c = next_damping(
             self.c,
@@ -279,7 +293,17 @@ def solve_pseudo_transient(
                 r, ab, _ = model.residual(s, 1.0, tangent, extra=(damper.terms(s),))
                 return r, ab, ref
 
-            result = newton(residual, state, length, step_settings, floor, base_force, anchor)
+            # a retry after a failed step gets the full iteration budget
+            retry = bool(history) and not history[-1].converged
+            result = newton(
+                residual,
+                state,
+                length,
+                settings.newton if retry else step_settings,
+                floor,
+                base_force,
+                anchor,
+            )
             rec = IncrementRecord(
                 load_factor=1.0,
                 step=1.0 / c if c > 0 else np.inf,

@@ -249,11 +249,7 @@ def solve_whirl(
         # the step count is open-ended (it ends when the residual is met): count, rate, residual
         bar = tqdm(desc="steady whirl, pseudo-time steps", unit="step", leave=False)
     newton_it = settings.newton.max_iterations
-    caps = (
-        settings.newton.max_rotation,
-        settings.newton.max_translation,
-        settings.stall_iterations,
-    )
+    caps = (settings.newton.max_rotation, settings.newton.max_translation)
     try:
         for k in range(settings.max_steps):
             c = ctl.c
@@ -272,6 +268,8 @@ def solve_whirl(
                 tol,
                 newton_it,
                 *caps,
+                # a retry after a failed step gets the full iteration budget
+                0 if history and not history[-1].converged else settings.stall_iterations,
             )
             history.append(
                 IncrementRecord(
@@ -313,6 +311,7 @@ def solve_whirl(
                     tol,
                     newton_it,
                     *caps,
+                    settings.stall_iterations,
                 )
                 history.append(
                     IncrementRecord(1.0, np.inf, final.iterations, final.residuals, final.converged)
