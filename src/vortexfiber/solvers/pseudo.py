@@ -61,7 +61,8 @@ class PseudoTransientSettings:
         iterations of the default scenario went into failed steps before this memory). A
         failure while the floor is still above a quarter of c drops the memory instead
         (failures that a larger c does not cure). A judgement, tuned on the default scenario
-        at 10, 100 and 400 elements.
+        at 10, 100 and 400 elements. ``failure_margin = 0``: no memory. A steady-whirl march
+        that stalls with the memory is marched again without it.
     stall_iterations : a step's Newton solve whose residual is still above its start after
         this many iterations is abandoned (NewtonSettings.stall_iterations); 0: never. The
         retry of a failed step gets the full ``newton.max_iterations``.
@@ -86,10 +87,11 @@ class PseudoTransientSettings:
     def __post_init__(self) -> None:
         if self.max_steps < 1 or not 0 < self.initial_motion < 1:
             raise InputError("pseudo-transient: need max_steps >= 1 and 0 < initial_motion < 1")
-        if self.failure_margin < 1 or not 0 < self.memory_decay <= 1 or self.stall_iterations < 0:
+        bad_margin = self.failure_margin != 0 and self.failure_margin < 1
+        if bad_margin or not 0 < self.memory_decay <= 1 or self.stall_iterations < 0:
             raise InputError(
-                "pseudo-transient: need failure_margin >= 1, 0 < memory_decay <= 1 and "
-                "stall_iterations >= 0"
+                "pseudo-transient: need failure_margin = 0 (no memory) or >= 1, "
+                "0 < memory_decay <= 1 and stall_iterations >= 0"
             )
 
 
@@ -155,7 +157,7 @@ class DampingController:
         else:
             self.floor = self.settings.failure_margin * self.c
         self.c *= 4.0
-        return self.c > 1e8 * self.working
+        return self.c > 1e8 * max(self.working, self.c0)
 
     def converged(
         self, *, residual: float, last_residual: float, motion: float, iterations: int

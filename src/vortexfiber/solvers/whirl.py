@@ -27,7 +27,7 @@ last step is solved without the regularisation, so the result is a true steady s
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -249,6 +249,7 @@ def solve_whirl(
         # the step count is open-ended (it ends when the residual is met): count, rate, residual
         bar = tqdm(desc="steady whirl, pseudo-time steps", unit="step", leave=False)
     newton_it = settings.newton.max_iterations
+    stalled = False
     caps = (settings.newton.max_rotation, settings.newton.max_translation)
     try:
         for k in range(settings.max_steps):
@@ -281,6 +282,7 @@ def solve_whirl(
             if not res_step.converged:
                 if ctl.failed():
                     message = stall_message(k)
+                    stalled = True
                     break
                 continue
             motion = float(np.max(np.abs(res_step.state.positions - state.positions))) / length
@@ -344,6 +346,33 @@ def solve_whirl(
     finally:
         if bar is not None:
             bar.close()
+    if stalled and (settings.failure_margin > 0 or settings.newton.max_translation is not None):
+        # the march with the failure memory and the translation cap ran into a state that no
+        # regularisation gets out of (the whirl rate is not regularised): march again without
+        # them, as before both were introduced (coarse meshes, e.g. examples/sweeps/quick.toml)
+        retry = solve_whirl(
+            model,
+            drag,
+            centrifugal,
+            head=head,
+            omega0=omega0,
+            initial=initial,
+            settings=replace(
+                settings,
+                failure_margin=0.0,
+                newton=replace(settings.newton, max_translation=None),
+            ),
+            progress=progress,
+            raise_on_failure=raise_on_failure,
+        )
+        for h in history:
+            h.converged = False  # the discarded march counts as wasted effort
+        retry.history = history + retry.history
+        retry.wall_time = time.perf_counter() - t0
+        retry.diagnostics["effort"] = iteration_effort(
+            [(h.iterations, h.converged) for h in retry.history], retry.wall_time
+        )
+        return retry
     drag.frame_rotation = omega
     if centrifugal is not None:
         centrifugal.omega = omega
