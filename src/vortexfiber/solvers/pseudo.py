@@ -145,6 +145,7 @@ class DampingController:
         self.floor = 0.0
         self.working = self.c  # the c of the last converged step (the stall bound's base)
         self.plain_below = np.inf  # after a failed plain solve: the residual to reach first
+        self.since_plain = 0  # converged steps since the last failed plain solve
 
     def failed(self) -> bool:
         """A step failed: retry at 4 c and remember c (a floor ``failure_margin * c``), unless
@@ -178,15 +179,18 @@ class DampingController:
     def plain_due(self, residual: float) -> bool:
         """Whether to try the unregularised solve (residual relative to the reference): once
         the residual or c is small enough, and after a failed attempt only once the residual
-        has halved since."""
-        return residual <= self.plain_below and (
+        has halved since or 8 steps later. Call once per converged step."""
+        self.since_plain += 1
+        return (residual <= self.plain_below or self.since_plain > 8) and (
             residual <= self.settings.switch_residual
             or self.c <= self.settings.final_damping * self.c0
         )
 
     def plain_failed(self, residual: float) -> None:
-        """The unregularised solve failed at this residual: march on until it has halved."""
+        """The unregularised solve failed at this residual: march on until it has halved (or
+        for 8 steps)."""
         self.plain_below = 0.5 * residual
+        self.since_plain = 0
 
 
 def step_newton(settings: PseudoTransientSettings) -> NewtonSettings:
@@ -336,7 +340,7 @@ def solve_pseudo_transient(
                     lambda s_, tangent: (*model.residual(s_, 1.0, tangent)[:2], ref),
                     state,
                     length,
-                    step_settings,
+                    settings.newton,  # the decisive solve: the full budget
                     floor,
                     base_force,
                     anchor,

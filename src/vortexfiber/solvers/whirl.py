@@ -313,7 +313,7 @@ def solve_whirl(
                     tol,
                     newton_it,
                     *caps,
-                    settings.stall_iterations,
+                    0,  # the decisive solve: the full budget
                 )
                 history.append(
                     IncrementRecord(1.0, np.inf, final.iterations, final.residuals, final.converged)
