@@ -47,6 +47,7 @@ from vortexfiber.solvers.newton import NewtonSettings
 from vortexfiber.solvers.pseudo import PseudoTransientSettings, solve_pseudo_transient
 from vortexfiber.solvers.stability import check_stability
 from vortexfiber.solvers.static import StaticSettings, StaticSolution, solve_static
+from vortexfiber.solvers.status import iteration_effort
 from vortexfiber.solvers.whirl import solve_whirl
 
 __all__ = [
@@ -500,6 +501,9 @@ def solve_scenario(
     if stability_check:
         check_stability(sol)
     sol.wall_time = time.perf_counter() - t0  # the whole solve, all penalty rounds
+    sol.diagnostics["effort"] = iteration_effort(
+        [(h.iterations, h.converged) for h in sol.history], sol.wall_time
+    )
     n_states = len(sol.positions)
     steps = _output_steps(n_states, 200)
     rod = p.model.rod

@@ -27,7 +27,7 @@ last step is solved without the regularisation, so the result is a true steady s
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -38,16 +38,16 @@ from vortexfiber.problem import Model
 from vortexfiber.rod.assembly import update_state_geometric
 from vortexfiber.rod.mesh import RodState
 from vortexfiber.solvers.linalg import BandLU
-from vortexfiber.solvers.newton import scaled_norm, solve_scales
+from vortexfiber.solvers.newton import next_needs_tangent, scaled_norm, solve_scales
 from vortexfiber.solvers.pseudo import (
+    DampingController,
     PseudoTransientSettings,
     _Damper,
-    next_damping,
     stall_message,
 )
 from vortexfiber.solvers.stability import check_stability
 from vortexfiber.solvers.static import StaticSolution
-from vortexfiber.solvers.status import IncrementRecord, Status
+from vortexfiber.solvers.status import IncrementRecord, Status, iteration_effort
 
 __all__ = ["WhirlResult", "air_torque", "initial_whirl_rate", "solve_whirl"]
 
@@ -62,6 +62,7 @@ class WhirlResult:
     iterations: int
     residuals: list[float]
     reason: str
+    tangents: int = 0
 
 
 def air_torque(drag_force: np.ndarray, positions: np.ndarray) -> float:
@@ -110,37 +111,52 @@ def _bordered_newton(
     tol: float,
     max_iterations: int,
     max_rotation: float,
+    max_translation: float | None = None,
+    stall_iterations: int = 0,
 ) -> WhirlResult:
+    """Newton on the bordered system (see the module docstring) from ``(state, omega)``.
+
+    The step is capped like :func:`vortexfiber.solvers.newton.newton`'s: at most
+    ``max_rotation`` rad and ``max_translation`` m (None: no cap) on any node, with the whirl
+    rate's update scaled alike. An iterate that the last contraction predicts to be converged
+    is evaluated without the tangent first; a solve still above its starting residual after
+    ``stall_iterations`` iterations (0: never) is abandoned ("stalled").
+    """
     rod = model.rod
     length = rod.length
     fixed = model.fixed_mask()
     x, q = state.positions.copy(), state.quaternions.copy()
     xt, qt = np.empty_like(x), np.empty_like(q)
+    k_drag = model.loads.index(drag)
 
-    def evaluate(s: RodState, om: float):
+    def evaluate(s: RodState, om: float, tangent: bool):
         drag.frame_rotation = om
         if centrifugal is not None:
             centrifugal.omega = om
         extra = (damper.terms(s),) if damper is not None else ()
-        r, ab, terms = model.residual(s, 1.0, True, extra=extra)
-        k = model.loads.index(drag)
-        dterm = terms[k]
+        r, ab, terms = model.residual(s, 1.0, tangent, extra=extra)
+        dterm = terms[k_drag]
         torque = air_torque(dterm.force, s.positions)
         return r, ab, dterm, torque
 
     s = RodState(x, q)
-    r, ab, dterm, torque = evaluate(s, omega)
+    r, ab, dterm, torque = evaluate(s, omega, True)
+    tangents = 1
     history: list[float] = []
     for it in range(max_iterations + 1):
         res = max(scaled_norm(r, length) / ref, abs(torque) / torque_ref)
         history.append(res)
         if not np.isfinite(res):
-            return WhirlResult(s, omega, False, it, history, "residual is NaN")
+            return WhirlResult(s, omega, False, it, history, "residual is NaN", tangents)
         if res <= tol:
-            return WhirlResult(s, omega, True, it, history, "residual")
+            return WhirlResult(s, omega, True, it, history, "residual", tangents)
         if it == max_iterations:
             break
-        assert ab is not None
+        if stall_iterations and it >= stall_iterations and res > history[0]:
+            return WhirlResult(s, omega, False, it, history, "stalled", tangents)
+        if ab is None:  # skipped on a predicted convergence that did not come
+            r, ab, dterm, torque = evaluate(s, omega, True)
+            tangents += 1
         dfd = drag.omega_derivative(rod, s)
         dr_dom = -dfd.reshape(-1)
         if centrifugal is not None:
@@ -152,23 +168,30 @@ def _bordered_newton(
         try:
             lu = BandLU(ab)
         except SolverError:
-            return WhirlResult(s, omega, False, it, history, "singular tangent")
+            return WhirlResult(s, omega, False, it, history, "singular tangent", tangents)
         y = lu.solve(-r)
         z = lu.solve(dr_dom)
         denom = dT_dom - float(dT_dq @ z)
         if denom == 0 or not np.isfinite(denom):
-            return WhirlResult(s, omega, False, it, history, "torque balance is singular")
+            return WhirlResult(s, omega, False, it, history, "torque balance is singular", tangents)
         dom = (-torque - float(dT_dq @ y)) / denom
         d = y - z * dom
-        rot = float(np.max(np.linalg.norm(d.reshape(-1, 6)[:, 3:], axis=1)))
+        dd = d.reshape(-1, 6)
+        rot = float(np.max(np.linalg.norm(dd[:, 3:], axis=1)))
         alpha = 1.0 if rot <= max_rotation else max_rotation / rot
+        if max_translation is not None:
+            mt = float(np.max(np.abs(dd[:, :3])))
+            if mt * alpha > max_translation:
+                alpha = max_translation / mt
         update_state_geometric(x, q, d, alpha, xt, qt, anchor)
         x, xt = xt, x
         q, qt = qt, q
         omega += alpha * dom
         s = RodState(x, q)
-        r, ab, dterm, torque = evaluate(s, omega)
-    return WhirlResult(s, omega, False, max_iterations, history, "no convergence")
+        want = next_needs_tangent(res, history[-2] if len(history) > 1 else None, tol)
+        r, ab, dterm, torque = evaluate(s, omega, want)
+        tangents += int(want)
+    return WhirlResult(s, omega, False, max_iterations, history, "no convergence", tangents)
 
 
 def solve_whirl(
@@ -216,7 +239,7 @@ def solve_whirl(
         if settings.initial_damping is not None
         else (ref / float(np.mean(damper.seg))) / (settings.initial_motion * length)
     )
-    c = c0
+    ctl = DampingController(c0, settings, settings.start_damping)
     t0 = time.perf_counter()
     xs, qs, oms = [state.positions.copy()], [state.quaternions.copy()], [omega]
     taus = [0.0]  # pseudo-time (sum of the steps 1/c) of each stored state
@@ -230,8 +253,11 @@ def solve_whirl(
         # the step count is open-ended (it ends when the residual is met): count, rate, residual
         bar = progress_bar("steady whirl, pseudo-time steps", None, "steps", leave=False)
     newton_it = settings.newton.max_iterations
+    stalled = False
+    caps = (settings.newton.max_rotation, settings.newton.max_translation)
     try:
         for k in range(settings.max_steps):
+            c = ctl.c
             damper.c = c
             damper.set_previous(state)
             res_step = _bordered_newton(
@@ -246,7 +272,9 @@ def solve_whirl(
                 torque_ref,
                 tol,
                 newton_it,
-                settings.newton.max_rotation,
+                *caps,
+                # a retry after a failed step gets the full iteration budget
+                0 if history and not history[-1].converged else settings.stall_iterations,
             )
             history.append(
                 IncrementRecord(
@@ -256,9 +284,9 @@ def solve_whirl(
             if bar is not None:
                 bar.update(1)
             if not res_step.converged:
-                c *= 4.0
-                if c > 1e8 * c0:
+                if ctl.failed():
                     message = stall_message(k)
+                    stalled = True
                     break
                 continue
             motion = float(np.max(np.abs(res_step.state.positions - state.positions))) / length
@@ -276,7 +304,7 @@ def solve_whirl(
             )
             if bar is not None:
                 bar.set_postfix(residual=f"{res:.1e}", omega=f"{omega:.3g}")
-            if res <= settings.switch_residual or c <= settings.final_damping * c0:
+            if ctl.plain_due(res):
                 final = _bordered_newton(
                     model,
                     drag,
@@ -289,7 +317,11 @@ def solve_whirl(
                     torque_ref,
                     tol,
                     newton_it,
-                    settings.newton.max_rotation,
+                    *caps,
+                    0,  # the decisive solve: the full budget
+                )
+                history.append(
+                    IncrementRecord(1.0, np.inf, final.iterations, final.residuals, final.converged)
                 )
                 if final.converged:
                     state, omega = final.state, final.omega
@@ -299,9 +331,6 @@ def solve_whirl(
                     # the unregularised solve (infinite pseudo-time) one more step on, so that
                     # the pseudo-times stay strictly increasing (a judgement, for time axes)
                     taus.append(taus[-1] + 1.0 / c)
-                    history.append(
-                        IncrementRecord(1.0, np.inf, final.iterations, final.residuals, True)
-                    )
                     status = Status.CONVERGED
                     message = (
                         f"steady whirl at {omega:.4g} rad/s ({omega * 30 / np.pi:.4g} rpm) by "
@@ -309,9 +338,8 @@ def solve_whirl(
                         f"solve ({final.iterations} iterations)"
                     )
                     break
-            c = next_damping(
-                c,
-                settings,
+                ctl.plain_failed(res)
+            ctl.converged(
                 residual=res,
                 last_residual=last_res,
                 motion=motion,
@@ -326,6 +354,33 @@ def solve_whirl(
     finally:
         if bar is not None:
             bar.close()
+    if stalled and (settings.failure_margin > 0 or settings.newton.max_translation is not None):
+        # the march with the failure memory and the translation cap ran into a state that no
+        # regularisation gets out of (the whirl rate is not regularised): march again without
+        # them, as before both were introduced (coarse meshes, e.g. examples/sweeps/quick.toml)
+        retry = solve_whirl(
+            model,
+            drag,
+            centrifugal,
+            head=head,
+            omega0=omega0,
+            initial=initial,
+            settings=replace(
+                settings,
+                failure_margin=0.0,
+                newton=replace(settings.newton, max_translation=None),
+            ),
+            progress=progress,
+            raise_on_failure=raise_on_failure,
+        )
+        for h in history:
+            h.converged = False  # the discarded march counts as wasted effort
+        retry.history = history + retry.history
+        retry.wall_time = time.perf_counter() - t0
+        retry.diagnostics["effort"] = iteration_effort(
+            [(h.iterations, h.converged) for h in retry.history], retry.wall_time
+        )
+        return retry
     drag.frame_rotation = omega
     if centrifugal is not None:
         centrifugal.omega = omega
@@ -343,6 +398,10 @@ def solve_whirl(
             "omega_history": np.array(oms),
             "pseudo_time": np.array(taus),
             "initial_damping": c0,
+            "damping": ctl.c,
+            "effort": iteration_effort(
+                [(h.iterations, h.converged) for h in history], time.perf_counter() - t0
+            ),
         },
     )
     if stability_check:
