@@ -6,7 +6,7 @@ force P = 2 EI / L^2 (static equilibrium by ``solve_static``: tip at x/L = 0.839
 then the force is removed and the fibre moves freely from rest for 2 ms; the tip position is
 sampled every 0.1 ms (21 samples). Fibre: d = sqrt(4 T / (pi rho)) = 10.56 um from
 T = 1.33 dtex and rho = 1520 kg/m^3, E = 6.5 N/tex rho = 9.88 GPa, G = 0.075 E (the
-``[fiber]`` defaults for viscose, PHYSICS.md sec. 3; the preset's "resolved" line), solid
+``[fiber]`` defaults for viscose, docs/physics.md sec. 3; the preset's "resolved" line), solid
 round section with PyElastica's shear correction 27/28 on both sides.
 
 Measured, in one run:
@@ -67,7 +67,7 @@ import vortexfiber as vf
 from vortexfiber.solvers.dynamic import DynamicSettings, solve_dynamic
 from vortexfiber.solvers.newton import NewtonSettings
 
-# 38 mm x 1.33 dtex viscose (PHYSICS.md sec. 3; src/vortexfiber/config/presets/*.toml)
+# 38 mm x 1.33 dtex viscose (docs/physics.md sec. 3; src/vortexfiber/config/presets/*.toml)
 LENGTH = 0.038  # m
 LINEAR_DENSITY = 1.33e-7  # kg/m (1.33 dtex)
 DENSITY = 1520.0  # kg/m^3
