@@ -27,8 +27,11 @@ $(STAMP): $(BIN)/python pyproject.toml
 run: $(STAMP)
 	$(BIN)/vortexfiber run -o $(OUT) --overwrite
 
+# The suite runs on every core (pytest-xdist; a module's tests stay on one worker, so its
+# fixtures are computed once): TEST_WORKERS=1 runs it in one process.
+TEST_WORKERS ?= auto
 test: $(STAMP) lint typecheck browser openfoam udunits
-	$(BIN)/python -m pytest -q --durations=12
+	$(BIN)/python -m pytest -q --durations=12 -n $(TEST_WORKERS) --dist loadscope
 
 # The CFD tests (tests/cfd) build and run an OpenFOAM case: install Debian's openfoam (v1912,
 # about 450 MB with Open MPI) when /usr/share/openfoam is absent (docs/cfd.md).
