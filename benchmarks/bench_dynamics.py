@@ -64,6 +64,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import vortexfiber as vf
+from compare import cpu_model  # benchmarks/ is on the path of a script run from there
 from vortexfiber.solvers.dynamic import DynamicSettings, solve_dynamic
 from vortexfiber.solvers.newton import NewtonSettings
 
@@ -156,16 +157,6 @@ def tangent_angles(quaternions: np.ndarray) -> np.ndarray:
     return 2.0 * np.arctan2(quaternions[:, 3], quaternions[:, 0])
 
 
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats, PyElastica once")
@@ -176,7 +167,7 @@ def main() -> int:
     peer_repeat = 1 if args.quick else 2
     t_script = time.perf_counter()
     print(
-        f"machine: {_cpu()}, {os.cpu_count()} CPUs, python {platform.python_version()}, "
+        f"machine: {cpu_model()}, {os.cpu_count()} CPUs, python {platform.python_version()}, "
         f"numpy {np.__version__}"
     )
 

@@ -220,7 +220,8 @@ class Worker:
         self.proc.wait(timeout=60)
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """The CPU model name (from /proc/cpuinfo on Linux)."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
@@ -323,7 +324,7 @@ def main(argv: list[str] | None = None) -> int:
         old = Worker(f"rev {sha[:7]}", py_rev, env_rev)
         new = Worker(f"tree {head}", sys.executable, env_new)
         print(
-            f"machine: {_cpu_model()}, {os.cpu_count()} CPUs, load average {load_before} "
+            f"machine: {cpu_model()}, {os.cpu_count()} CPUs, load average {load_before} "
             f"(1, 5, 15 min), python {platform.python_version()}"
         )
         print(f"revision {sha[:10]} ({old.origin})")
