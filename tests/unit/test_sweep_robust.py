@@ -370,15 +370,20 @@ def test_run_progress_lines_in_a_log(tmp_path: Path) -> None:
     assert "\r" not in res.stderr
     # A bar is opened per solve (the contact-stiffness re-solves open new ones, counting from 0)
     # and how many lines it prints depends on the machine's speed: check the lines' content, not
-    # their number or order.
+    # their number or order. A heartbeat before the first step ends (a loaded machine, numba's
+    # first compilation) has the count 0 and no residual yet.
     pat = (
-        r"INFO (?:steady whirl, )?pseudo-time steps: (\d+) steps, (\d+):(\d\d) elapsed; "
-        r"residual=(\S+), omega=(\S+)$"
+        r"INFO (?:steady whirl, )?pseudo-time steps: (\d+) steps, (\d+):(\d\d) elapsed"
+        r"(?:; residual=(\S+), omega=(\S+))?$"
     )
     lines = [re.search(pat, ln) for ln in res.stderr.splitlines() if "pseudo-time steps" in ln]
     assert lines and all(m is not None for m in lines), res.stderr
+    full = [m for m in lines if m is not None and m[4] is not None]
+    assert full, res.stderr  # the solve's closing line at least
     for m in lines:
-        assert m is not None and int(m[1]) > 0 and 0 <= int(m[3]) < 60
+        assert m is not None and 0 <= int(m[3]) < 60
+        assert int(m[1]) > 0 or m[4] is None
+    for m in full:
         assert math.isfinite(float(m[4])) and float(m[5]) > 0
     assert all(STAMP.match(ln) for ln in res.stderr.splitlines() if " INFO " in ln)
 
