@@ -136,3 +136,45 @@ def test_a_solve_that_left_its_best_is_ended_after_three_iterations() -> None:
                   2e-6, 8e-11]  # fmt: skip
     assert first_stop(converging) is None
     assert not left_its_best([1.0, 1.0, 100.0, 100.0, 100.0], count=0)
+
+
+def test_rotational_damping_jacobian_matches_finite_differences() -> None:
+    """The damper's moment -c l^3/12 log(q q_prev^-1) and its node Jacobian (the compiled
+    kernel) against central differences under the solvers' own rotation update."""
+    from vortexfiber.rod.assembly import update_state
+    from vortexfiber.rod.mesh import RodState
+    from vortexfiber.solvers.pseudo import _Damper
+
+    rng = np.random.default_rng(7)
+    n = 6
+    seg = rng.uniform(1e-4, 3e-4, n)
+    damper = _Damper(seg, rotational=True)
+    damper.c = 2.5e3
+    x = rng.normal(size=(n, 3)) * 1e-3
+    q_prev = rng.normal(size=(n, 4))
+    q_prev /= np.linalg.norm(q_prev, axis=1)[:, None]
+    damper.set_previous(RodState(x, q_prev))
+    # rotations since the last step of 0.3 to 2.5 rad (both branches of J_l^-1's coefficient)
+    theta = rng.normal(size=(n, 3))
+    theta *= (np.linspace(0.3, 2.5, n) / np.linalg.norm(theta, axis=1))[:, None]
+    d = np.zeros((n, 6))
+    d[:, 3:] = theta
+    xq, qq = np.empty_like(x), np.empty_like(q_prev)
+    update_state(x, q_prev, d.reshape(-1), 1.0, xq, qq)
+    terms = damper.terms(RodState(xq, qq))
+    cr = damper.c * seg**3 / 12.0
+    # the moment is -c_r times the rotation vector since the last step
+    np.testing.assert_allclose(terms.force[:, 3:], -cr[:, None] * theta, rtol=1e-10)
+    h = 1e-6
+    for k in range(3):
+        dk = np.zeros((n, 6))
+        dk[:, 3 + k] = h
+        out = []
+        for sign in (1.0, -1.0):
+            xs, qs = np.empty_like(x), np.empty_like(qq)
+            update_state(xq, qq, sign * dk.reshape(-1), 1.0, xs, qs)
+            out.append(damper.terms(RodState(xs, qs)).force[:, 3:])
+        fd = (out[0] - out[1]) / (2 * h)
+        np.testing.assert_allclose(
+            terms.node_jacobian[:, 3:, 3 + k], fd, rtol=1e-6, atol=1e-9 * float(cr.max())
+        )

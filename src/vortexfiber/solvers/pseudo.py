@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numba import njit
 
 from vortexfiber.errors import InputError, SolverError
 from vortexfiber.loads.base import LoadTerms
@@ -140,6 +141,30 @@ class PseudoTransientSettings:
         the casing at the onset of the penalty, whose stiffness is nearly zero there: the
         linear step pushed nodes several micrometres into the wall, the next residual was
         1e3 times the last, and Newton diverged.
+    rotation_damping : in the steady whirl, damp the node rotations too, ``c l^3 / 12`` per
+        unit rotation (the drag's moment on a segment of length l turning about its middle;
+        :class:`_Damper`), as the march already did for torsion-free rods. Without it the
+        regularised step holds the translations and leaves the rotations free, and the twist
+        of an elastic fibre is held only by GJ / L: from the laid-back start (round the tip
+        edge its chords turn by 29 deg on 100 elements, 43 deg on 60, and the elements start
+        with shear strains up to 0.10 and 0.16 and stretches up to 1 and 2 %), Newton's first increments twisted nodes by up
+        to 400 rad, the rotation cap cut every step to a few thousandths of itself, and on
+        40, 50 and 60 elements the default scenario's march stalled at any
+        regularisation. Measured on the march from the laid-back start (100 elements, 19.4
+        tex unless stated, 2026-12-25, off -> on): default 2034 -> 1685 Newton iterations,
+        10.9 -> 9.2 % in failed steps; 14.5 tex 2000 -> 1708, 11.9 -> 5.6 %; 1.1 / 1.67 dtex
+        2448 / 1995 -> 1773 / 1625; frictionless 2251 -> 1666; the four 12-element cases of
+        examples/sweeps/quick.toml 5229-6093 -> 1361-1579; 20 elements 4352 -> 2896; 40-60
+        elements stalled -> converged. The equilibria are the same: wrap angles and whirl
+        rates to the printed digits (0.0001 deg, 7 digits) on the default, 14.5 tex,
+        frictionless and 1.67 dtex runs and on 150, 200 and 800 elements; the 12-element
+        cases' whirl rates (tolerance 1e-4) within 0.07 %. The damping falls with c, so it is
+        gone from the final unregularised solve. In the solves from a near-equilibrium (the
+        fine solve from the coarse start) it is about neutral: 106 -> 134 Newton iterations on
+        the default, 113 -> 129 on 200 elements, 130 -> 119 on 150, 115 -> 105 at 1.67 dtex,
+        553 -> 544 frictionless, the same on 14.5 tex and 800 elements; but on 10 elements the
+        14.5 tex solve from the 19.4 tex whirl stalled without it and converged with it in 31
+        steps (tests/unit/test_head_position.py), so it is on there too.
     newton : Newton settings of each step.
     """
 
@@ -162,6 +187,7 @@ class PseudoTransientSettings:
     plain_retry_fraction: float = 0.1
     turn_damping: float = 0.001
     gap_limit: bool = True
+    rotation_damping: bool = True
     store_every: int = 1
     newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(max_iterations=15))
 
@@ -386,6 +412,30 @@ def step_newton(settings: PseudoTransientSettings) -> NewtonSettings:
     )
 
 
+@njit(cache=True)
+def _rotational_damping(q, q_prev, cr, force, jac):
+    """The rotational part of :class:`_Damper`: at each node the moment ``-cr psi`` of the
+    rotation ``psi = log(q q_prev^-1)`` into ``force[:, 3:]`` and its Jacobian
+    ``-cr J_l^{-1}(psi)`` (``d psi / d theta``) into ``jac[:, 3:, 3:]``."""
+    for i in range(q.shape[0]):
+        psi = quat_log(quat_mul(q[i], quat_conj(q_prev[i])))
+        z = psi[0] * psi[0] + psi[1] * psi[1] + psi[2] * psi[2]
+        a, _ = jl_inv_coefficient(z)
+        c = cr[i]
+        for r in range(3):
+            force[i, 3 + r] = -c * psi[r]
+            for k in range(3):
+                # J_l^{-1} = I - [psi] / 2 + a (psi psi^T - z I)
+                jac[i, 3 + r, 3 + k] = -c * a * psi[r] * psi[k]
+            jac[i, 3 + r, 3 + r] -= c * (1.0 - a * z)
+        jac[i, 3, 4] -= c * 0.5 * psi[2]
+        jac[i, 3, 5] += c * 0.5 * psi[1]
+        jac[i, 4, 3] += c * 0.5 * psi[2]
+        jac[i, 4, 5] -= c * 0.5 * psi[0]
+        jac[i, 5, 3] -= c * 0.5 * psi[1]
+        jac[i, 5, 4] += c * 0.5 * psi[0]
+
+
 class _Damper:
     """The regularising drag as a load with its exact node Jacobian.
 
@@ -393,9 +443,10 @@ class _Damper:
     ``-c l^3 / 12 psi`` with the rotation ``psi = log(q q_prev^-1)`` since the last step (the
     rotational damping of a segment of length l under the same drag per length),
     ``d psi / d theta = J_l^{-1}(psi)``. The solvers switch it on for torsion-free rods, whose
-    twist is otherwise held by nothing but a regularising stiffness; elsewhere it is off,
-    because it changes the path of the march (and a wrapped fibre has more than one steady
-    state).
+    twist is otherwise held by nothing but a regularising stiffness, and the steady whirl's
+    march for every rod (``PseudoTransientSettings.rotation_damping``); the lab-frame march
+    leaves it off for elastic rods, because it changes the path of the march (and a wrapped
+    fibre has more than one steady state).
 
     ``turn_weight`` < 1 (the steady whirl's ``turn_damping``): the drag acts on the motion less
     ``1 - turn_weight`` times its mean turn about the z axis since the last step (lever
@@ -451,16 +502,9 @@ class _Damper:
         jac = np.zeros((n, 6, 6))
         jac[:, 0, 0] = jac[:, 1, 1] = jac[:, 2, 2] = -self.c * self.seg
         if self.prev_q is not None:
-            cr = self.c * self.seg**3 / 12.0
-            for i in range(n):
-                psi = quat_log(quat_mul(state.quaternions[i], quat_conj(self.prev_q[i])))
-                force[i, 3:] = -cr[i] * psi
-                z = float(psi @ psi)
-                a, _ = jl_inv_coefficient(z)
-                skew = np.array(
-                    [[0.0, -psi[2], psi[1]], [psi[2], 0.0, -psi[0]], [-psi[1], psi[0], 0.0]]
-                )
-                jac[i, 3:, 3:] = -cr[i] * (np.eye(3) - 0.5 * skew + a * skew @ skew)
+            _rotational_damping(
+                state.quaternions, self.prev_q, self.c * self.seg**3 / 12.0, force, jac
+            )
         return LoadTerms(force=force, node_jacobian=jac)
 
 

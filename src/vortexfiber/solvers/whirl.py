@@ -414,7 +414,7 @@ def solve_whirl(
     tol = max(settings.newton.tolerance, floor / ref)
     damper = _Damper(
         rod.segment_lengths(),
-        rotational=rod.section.torsion_free,
+        rotational=rod.section.torsion_free or settings.rotation_damping,
         turn_weight=settings.turn_damping,
     )
     c0 = (
