@@ -153,6 +153,13 @@ def _release(repeat: int = 3) -> dict[str, Any]:
 
 
 def _pyelastica(quick: bool) -> dict[str, Any]:
+    try:
+        import elastica  # noqa: F401
+    except ImportError as exc:
+        raise RuntimeError(
+            "PyElastica is not installed; the peer case needs the bench extra: "
+            ".venv/bin/pip install -e '.[bench]'"
+        ) from exc
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import bench_release as br  # the working tree's peer case (PyElastica, the bench extra)
 
