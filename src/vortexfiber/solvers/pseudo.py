@@ -141,30 +141,30 @@ class PseudoTransientSettings:
         the casing at the onset of the penalty, whose stiffness is nearly zero there: the
         linear step pushed nodes several micrometres into the wall, the next residual was
         1e3 times the last, and Newton diverged.
-    rotation_damping : in the steady whirl, damp the node rotations too, ``c l^3 / 12`` per
-        unit rotation (the drag's moment on a segment of length l turning about its middle;
+    rotation_damping : in the steady whirl, damp the node rotations too, ``c l^3 / 12`` per unit
+        rotation (the drag's moment on a segment of length l turning about its middle;
         :class:`_Damper`), as the march already did for torsion-free rods. Without it the
-        regularised step holds the translations and leaves the rotations free, and the twist
-        of an elastic fibre is held only by GJ / L: from the laid-back start (round the tip
-        edge its chords turn by 29 deg on 100 elements, 43 deg on 60, and the elements start
-        with shear strains up to 0.10 and 0.16 and stretches up to 1 and 2 %), Newton's first increments twisted nodes by up
-        to 400 rad, the rotation cap cut every step to a few thousandths of itself, and on
-        40, 50 and 60 elements the default scenario's march stalled at any
-        regularisation. Measured on the march from the laid-back start (100 elements, 19.4
-        tex unless stated, 2026-12-25, off -> on): default 2034 -> 1685 Newton iterations,
-        10.9 -> 9.2 % in failed steps; 14.5 tex 2000 -> 1708, 11.9 -> 5.6 %; 1.1 / 1.67 dtex
-        2448 / 1995 -> 1773 / 1625; frictionless 2251 -> 1666; the four 12-element cases of
-        examples/sweeps/quick.toml 5229-6093 -> 1361-1579; 20 elements 4352 -> 2896; 40-60
-        elements stalled -> converged. The equilibria are the same: wrap angles and whirl
+        regularised step holds the translations and leaves the rotations free, and the twist of
+        an elastic fibre is held only by GJ / L: from the laid-back start (round the tip edge
+        its chords turn by 29 deg on 100 elements, 43 deg on 60, and the elements start with
+        shear strains up to 0.10 and 0.16 and stretches up to 1 and 2 %), Newton's first
+        increments twisted nodes by up to 400 rad, the rotation cap cut every step to a few
+        thousandths of itself, and on 40, 50 and 60 elements the default scenario's march
+        stalled at any regularisation. Measured on the march from the laid-back start (100
+        elements, 19.4 tex unless stated, 2026-12-25, off -> on): default 2034 -> 1685 Newton
+        iterations, 10.9 -> 9.2 % in failed steps; 14.5 tex 2000 -> 1708, 11.9 -> 5.6 %; 1.1 /
+        1.67 dtex 2448 / 1995 -> 1773 / 1625; frictionless 2251 -> 1666; the four 12-element
+        cases of examples/sweeps/quick.toml 5229-6093 -> 1361-1579; 20 elements 4352 -> 2896;
+        40-60 elements stalled -> converged. The equilibria are the same: wrap angles and whirl
         rates to the printed digits (0.0001 deg, 7 digits) on the default, 14.5 tex,
-        frictionless and 1.67 dtex runs and on 150, 200 and 800 elements; the 12-element
-        cases' whirl rates (tolerance 1e-4) within 0.07 %. The damping falls with c, so it is
-        gone from the final unregularised solve. In the solves from a near-equilibrium (the
-        fine solve from the coarse start) it is about neutral: 106 -> 134 Newton iterations on
-        the default, 113 -> 129 on 200 elements, 130 -> 119 on 150, 115 -> 105 at 1.67 dtex,
-        553 -> 544 frictionless, the same on 14.5 tex and 800 elements; but on 10 elements the
-        14.5 tex solve from the 19.4 tex whirl stalled without it and converged with it in 31
-        steps (tests/unit/test_head_position.py), so it is on there too.
+        frictionless and 1.67 dtex runs and on 150, 200 and 800 elements; the 12-element cases'
+        whirl rates (tolerance 1e-4) within 0.07 %. The damping falls with c, so it is gone from
+        the final unregularised solve. In the solves from a near-equilibrium (the fine solve
+        from the coarse start) it is about neutral: 106 -> 134 Newton iterations on the default,
+        113 -> 129 on 200 elements, 130 -> 119 on 150, 115 -> 105 at 1.67 dtex, 553 -> 544
+        frictionless, the same on 14.5 tex and 800 elements; but on 10 elements the 14.5 tex
+        solve from the 19.4 tex whirl stalled without it and converged with it in 31 steps
+        (tests/unit/test_head_position.py), so it is on there too.
     newton : Newton settings of each step.
     """
 
