@@ -242,9 +242,10 @@ def test_shortened_mesh_keeps_the_nodes_and_the_warm_start_is_exact_there() -> N
 
 
 def test_smooth_resample_keeps_the_element_lengths_and_the_shape() -> None:
-    """A quarter circle of 10 elements carried to 40 (graded): every new chord has its
-    element's length, the nodes lie on the circle to the spline's accuracy, and each frame's
-    first director lies on the new centre line's tangent."""
+    """A quarter circle of 10 elements carried to 40 (graded): every new chord is the chord
+    of an arc of its element's length (unstretched, tests/unit/test_resample.py), the nodes lie
+    on the circle to the spline's accuracy, and each frame's first director lies on the new
+    centre line's tangent."""
     from vortexfiber.rod.mesh import RodState, frames_along
     from vortexfiber.rod.resample import smooth_resample_state
     from vortexfiber.rod.rotations import quaternions_to_matrices
@@ -258,11 +259,12 @@ def test_smooth_resample_keeps_the_element_lengths_and_the_shape() -> None:
     arc_new = arc_old[-1] * (np.linspace(0.0, 1.0, 41) ** 1.3)
     new = smooth_resample_state(old, arc_old, arc_new)
     chords = np.linalg.norm(np.diff(new.positions, axis=0), axis=1)
-    np.testing.assert_allclose(chords, np.diff(arc_new), rtol=1e-9)
+    h = np.diff(arc_new)
+    np.testing.assert_allclose(chords[1:-2], 2 * radius * np.sin(h[1:-2] / (2 * radius)), rtol=1e-5)
     off_circle = np.abs(np.linalg.norm(new.positions - [0.0, radius, 0.0], axis=1) - radius)
     assert np.max(off_circle[:-1]) < 1e-4 * radius
-    # the last chord runs on past the spline's end along its last direction (the old chords,
-    # inscribed in the circle, are shorter than their arcs): off by its sagitta only
+    # the last chord runs on past the spline's end along its last direction: off by (part of)
+    # its sagitta only
     assert off_circle[-1] < 2e-3 * radius
     d1 = quaternions_to_matrices(new.quaternions)[:, :, 0]
     t = np.diff(new.positions, axis=0)
