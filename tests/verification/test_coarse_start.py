@@ -36,5 +36,11 @@ def test_coarse_start_reaches_the_direct_march_equilibrium(preset: str, elements
     )
     assert started.wrap.total_turns == pytest.approx(direct.wrap.total_turns, abs=1e-3)
     assert started.omega == pytest.approx(direct.omega, rel=1e-6)
-    # and the fine solve from the coarse start is short: the march ran on the coarse mesh
-    assert len(started.solution.history) < 0.25 * len(direct.solution.history)
+
+    # and the fine solve from the coarse start is short: the march ran on the coarse mesh (in
+    # Newton iterations, 2026-12-25: 258 / 108 / 129 against 1996 / 1767 / 1664; paper-han's
+    # fine solve creeps through 139 mostly one-iteration steps, the direct march takes 301)
+    def iterations(run) -> int:
+        return sum(h.iterations for h in run.solution.history)
+
+    assert iterations(started) < 0.25 * iterations(direct)
