@@ -160,11 +160,12 @@ class PseudoTransientSettings:
         frictionless and 1.67 dtex runs and on 150, 200 and 800 elements; the 12-element cases'
         whirl rates (tolerance 1e-4) within 0.07 %. The damping falls with c, so it is gone from
         the final unregularised solve. In the solves from a near-equilibrium (the fine solve
-        from the coarse start) it is about neutral: 106 -> 134 Newton iterations on the default,
-        113 -> 129 on 200 elements, 130 -> 119 on 150, 115 -> 105 at 1.67 dtex, 553 -> 544
-        frictionless, the same on 14.5 tex and 800 elements; but on 10 elements the 14.5 tex
-        solve from the 19.4 tex whirl stalled without it and converged with it in 31 steps
-        (tests/unit/test_head_position.py), so it is on there too.
+        from the coarse start, measured before that start was unstretched,
+        :func:`vortexfiber.rod.resample.place_unstretched`) it is about neutral: 106 -> 134
+        Newton iterations on the default, 113 -> 129 on 200 elements, 130 -> 119 on 150, 115 ->
+        105 at 1.67 dtex, 553 -> 544 frictionless, the same on 14.5 tex and 800 elements; but on
+        10 elements the 14.5 tex solve from the 19.4 tex whirl stalled without it and converged
+        with it in 31 steps (tests/unit/test_head_position.py), so it is on there too.
     newton : Newton settings of each step.
     """
 
