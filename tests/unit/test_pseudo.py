@@ -178,3 +178,31 @@ def test_rotational_damping_jacobian_matches_finite_differences() -> None:
         np.testing.assert_allclose(
             terms.node_jacobian[:, 3:, 3 + k], fd, rtol=1e-6, atol=1e-9 * float(cr.max())
         )
+
+
+def test_a_failed_plain_retry_doubles_the_wait_up_to_64_steps() -> None:
+    """After a failed unregularised solve the march retries it once the residual has fallen
+    to plain_retry_fraction of it, or after 8 steps; a retry after the wait that fails again
+    (the residual had not fallen) doubles the wait, up to 64 steps."""
+    from vortexfiber.solvers.pseudo import DampingController
+
+    ctl = DampingController(1.0, PseudoTransientSettings())
+    res = 1e-6  # below switch_residual: the plain solve is due whenever the wait allows
+    assert ctl.plain_due(res)
+    ctl.plain_failed(res)
+
+    def steps_until_due(residual: float) -> int:
+        k = 1
+        while not ctl.plain_due(residual):
+            k += 1
+        return k
+
+    waits = []
+    for _ in range(5):
+        waits.append(steps_until_due(res))  # the residual stays where it failed
+        ctl.plain_failed(res)
+    assert waits == [9, 17, 33, 65, 65]
+    # a residual that falls tenfold brings the retry forward, and its failure keeps the wait
+    assert steps_until_due(0.1 * res) == 1
+    ctl.plain_failed(0.1 * res)
+    assert steps_until_due(0.1 * res) == 65

@@ -262,6 +262,7 @@ class DampingController:
         self.working = self.c  # the c of the last converged step (the stall bound's base)
         self.plain_below = np.inf  # after a failed plain solve: the residual to reach first
         self.since_plain = 0  # converged steps since the last failed plain solve
+        self.plain_wait = 8  # converged steps before a retry whatever the residual
 
     def failed(self) -> bool:
         """A step failed: retry at 4 c and remember c (a floor ``failure_margin * c``), unless
@@ -298,14 +299,27 @@ class DampingController:
         has fallen to ``plain_retry_fraction`` of it or 8 steps later. Call once per converged
         step."""
         self.since_plain += 1
-        return (residual <= self.plain_below or self.since_plain > 8) and (
+        return (residual <= self.plain_below or self.since_plain > self.plain_wait) and (
             residual <= self.settings.switch_residual
             or self.c <= self.settings.final_damping * self.c0
         )
 
     def plain_failed(self, residual: float) -> None:
         """The unregularised solve failed at this residual: march on until it has fallen to
-        ``plain_retry_fraction`` of it (or for 8 steps)."""
+        ``plain_retry_fraction`` of it, or for 8 steps; a retry after such a wait that fails
+        again (the residual had not fallen) doubles the wait, up to 64 steps.
+
+        The backoff, measured on the fine solves from the coarse start (2026-12-25, Newton
+        iterations of fine solve + coarse march, wasted ones in brackets): torsion-free
+        default 577 (189) + 2579 -> 415 (70) + 2462, with assumption 3 357 (101) + 3609 ->
+        499 (81) + 3339, paper-han on 200 elements 258 (58) -> 228 (22), frictionless 547
+        (142) + 1693 -> 509 (55) + 1706; the default, 14.5 tex, paper-han and 150 / 800
+        elements unchanged; the 100-element marches of 16 cases 9.4 -> 9.0 % wasted. There a
+        torsion-free fibre's march sat at a true residual of 1e-6 while its unregularised
+        solves diverged in the twist every 8 steps (about 10 iterations each) and its
+        regularised steps took 1 or 2. The same equilibria. A judgement by measurement."""
+        if self.since_plain > self.plain_wait and residual > self.plain_below:
+            self.plain_wait = min(2 * self.plain_wait, 64)
         self.plain_below = self.settings.plain_retry_fraction * residual
         self.since_plain = 0
 
