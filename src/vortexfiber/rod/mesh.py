@@ -18,7 +18,7 @@ from vortexfiber.rod.element import element_strains
 from vortexfiber.rod.rotations import quaternion_from_matrix, quaternions_to_matrices
 from vortexfiber.rod.section import Section
 
-__all__ = ["Rod", "RodState", "arc_nodes", "frames_along"]
+__all__ = ["Rod", "RodState", "arc_nodes", "frames_along", "strain_field"]
 
 
 @dataclass(frozen=True)
@@ -235,18 +235,23 @@ class Rod:
 
     def strains(self, state: RodState) -> tuple[np.ndarray, np.ndarray]:
         """Force strains Gamma (ne, 3) and curvatures kappa (ne, 3, 1/m) of a state."""
-        ne = self.n_elements
-        g = np.empty((ne, 3))
-        k = np.empty((ne, 3))
-        x, q = state.positions, state.quaternions
-        for e in range(ne):
-            _, _, g[e], k[e], _, _ = element_strains(
-                x[e], x[e + 1], q[e], q[e + 1], self.lengths[e]
-            )
-        return g, k
+        return strain_field(state.positions, state.quaternions, self.lengths)
 
     def __repr__(self) -> str:
         return f"Rod(n_nodes={self.n_nodes}, length={self.length:.6g} m, section={self.section})"
+
+
+def strain_field(
+    x: np.ndarray, q: np.ndarray, lengths: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Force strains Gamma (ne, 3) and curvatures kappa (ne, 3, 1/m) of the elements between
+    nodes ``x`` (n, 3) with frames ``q`` (n, 4), of reference lengths ``lengths`` (n - 1,)."""
+    ne = len(lengths)
+    g = np.empty((ne, 3))
+    k = np.empty((ne, 3))
+    for e in range(ne):
+        _, _, g[e], k[e], _, _ = element_strains(x[e], x[e + 1], q[e], q[e + 1], lengths[e])
+    return g, k
 
 
 def arc_nodes(radius: float, angle: float, n_elements: int) -> np.ndarray:

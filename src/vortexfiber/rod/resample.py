@@ -15,8 +15,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from vortexfiber.errors import SolverError
-from vortexfiber.rod.element import element_strains
-from vortexfiber.rod.mesh import RodState, _node_tangents
+from vortexfiber.rod.mesh import RodState, _node_tangents, strain_field
 from vortexfiber.rod.rotations import (
     as_quaternions,
     quaternion_from_matrix,
@@ -78,12 +77,7 @@ def place_unstretched(
         q = frames_of(x)
         if sweep == sweeps:
             break
-        stretch = np.array(
-            [
-                element_strains(x[i], x[i + 1], q[i], q[i + 1], h)[2][0]
-                for i, h in enumerate(lengths)
-            ]
-        )
+        stretch = strain_field(x, q, lengths)[0][:, 0]
         chords = chords / (1.0 + stretch)
     return x, q
 
